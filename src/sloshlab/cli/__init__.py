@@ -1,0 +1,1 @@
+"""Command-line interface: parses, converts units and delegates to the library."""

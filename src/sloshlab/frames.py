@@ -1,0 +1,147 @@
+"""SE(3) and quaternion helpers on arrays with leading batch dimensions.
+
+Conventions: transforms are ``(..., 4, 4)`` homogeneous matrices named ``a2b`` (maps
+coordinates in frame *a* to frame *b*); quaternions are Hamilton ``(x, y, z, w)`` as in
+ROS and ``scipy.spatial.transform.Rotation``; pose vectors are
+``(x, y, z, qx, qy, qz, qw)``. MuJoCo and pytransform3d use ``(w, x, y, z)``: convert with
+:func:`quat_wxyz_from_xyzw` and :func:`quat_xyzw_from_wxyz` at that boundary only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
+
+from sloshlab._validation import check_quaternions, check_transforms
+
+__all__ = [
+    "invert_transforms",
+    "matrix_from_quat",
+    "pose_vectors_from_transforms",
+    "quat_from_matrix",
+    "quat_wxyz_from_xyzw",
+    "quat_xyzw_from_wxyz",
+    "rot_x",
+    "rot_y",
+    "rot_z",
+    "transform_from",
+    "transforms_from_pose_vectors",
+]
+
+
+def rot_x(angle: npt.ArrayLike) -> NDArray[np.float64]:
+    """Rotation matrices about x, shape ``(..., 3, 3)``, for angles [rad]."""
+    a = np.asarray(angle, dtype=np.float64)
+    c, s = np.cos(a), np.sin(a)
+    one, zero = np.ones_like(a), np.zeros_like(a)
+    return np.stack(
+        [np.stack([one, zero, zero], -1), np.stack([zero, c, -s], -1),
+         np.stack([zero, s, c], -1)], -2
+    )
+
+
+def rot_y(angle: npt.ArrayLike) -> NDArray[np.float64]:
+    """Rotation matrices about y, shape ``(..., 3, 3)``, for angles [rad]."""
+    a = np.asarray(angle, dtype=np.float64)
+    c, s = np.cos(a), np.sin(a)
+    one, zero = np.ones_like(a), np.zeros_like(a)
+    return np.stack(
+        [np.stack([c, zero, s], -1), np.stack([zero, one, zero], -1),
+         np.stack([-s, zero, c], -1)], -2
+    )
+
+
+def rot_z(angle: npt.ArrayLike) -> NDArray[np.float64]:
+    """Rotation matrices about z, shape ``(..., 3, 3)``, for angles [rad]."""
+    a = np.asarray(angle, dtype=np.float64)
+    c, s = np.cos(a), np.sin(a)
+    one, zero = np.ones_like(a), np.zeros_like(a)
+    return np.stack(
+        [np.stack([c, -s, zero], -1), np.stack([s, c, zero], -1),
+         np.stack([zero, zero, one], -1)], -2
+    )
+
+
+def transform_from(
+    R: npt.ArrayLike, p: npt.ArrayLike
+) -> NDArray[np.float64]:
+    """Build homogeneous transforms from rotations ``(..., 3, 3)`` and positions ``(..., 3)`` [m]."""
+    R_arr = np.asarray(R, dtype=np.float64)
+    p_arr = np.asarray(p, dtype=np.float64)
+    shape = np.broadcast_shapes(R_arr.shape[:-2], p_arr.shape[:-1])
+    T = np.zeros((*shape, 4, 4))
+    T[..., :3, :3] = R_arr
+    T[..., :3, 3] = p_arr
+    T[..., 3, 3] = 1.0
+    return T
+
+
+def invert_transforms(T: npt.ArrayLike) -> NDArray[np.float64]:
+    """Invert rigid transforms ``(..., 4, 4)`` without a general matrix inverse."""
+    T_arr = np.asarray(T, dtype=np.float64)
+    Rt = np.swapaxes(T_arr[..., :3, :3], -1, -2)
+    return transform_from(Rt, -np.einsum("...ij,...j->...i", Rt, T_arr[..., :3, 3]))
+
+
+def matrix_from_quat(quat: npt.ArrayLike, *, strict: bool = True) -> NDArray[np.float64]:
+    """Rotation matrices ``(..., 3, 3)`` from unit quaternions ``(..., 4)`` ``(x, y, z, w)``.
+
+    Quaternions within the validation tolerance of unit norm are normalised first.
+    """
+    q = check_quaternions(quat, strict=strict)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    R = np.empty((*q.shape[:-1], 3, 3))
+    R[..., 0, 0] = 1 - 2 * (y * y + z * z)
+    R[..., 0, 1] = 2 * (x * y - z * w)
+    R[..., 0, 2] = 2 * (x * z + y * w)
+    R[..., 1, 0] = 2 * (x * y + z * w)
+    R[..., 1, 1] = 1 - 2 * (x * x + z * z)
+    R[..., 1, 2] = 2 * (y * z - x * w)
+    R[..., 2, 0] = 2 * (x * z - y * w)
+    R[..., 2, 1] = 2 * (y * z + x * w)
+    R[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    return R
+
+
+def quat_from_matrix(R: npt.ArrayLike) -> NDArray[np.float64]:
+    """Unit quaternions ``(..., 4)`` ``(x, y, z, w)`` with ``w >= 0`` from rotations ``(..., 3, 3)``."""
+    from scipy.spatial.transform import Rotation
+
+    R_arr = np.asarray(R, dtype=np.float64)
+    flat = R_arr.reshape(-1, 3, 3)
+    q = Rotation.from_matrix(flat).as_quat()
+    q = np.where(q[:, 3:4] < 0, -q, q)
+    return q.reshape(*R_arr.shape[:-2], 4)
+
+
+def transforms_from_pose_vectors(
+    pose: npt.ArrayLike, *, strict: bool = True
+) -> NDArray[np.float64]:
+    """Transforms ``(..., 4, 4)`` from pose vectors ``(..., 7)`` = ``(x, y, z, qx, qy, qz, qw)``."""
+    arr = np.asarray(pose, dtype=np.float64)
+    if arr.ndim == 0 or arr.shape[-1] != 7:
+        from sloshlab.errors import ShapeError
+
+        msg = f"Expected pose vectors with shape (..., 7), got shape {arr.shape}"
+        raise ShapeError(msg)
+    return transform_from(matrix_from_quat(arr[..., 3:], strict=strict), arr[..., :3])
+
+
+def pose_vectors_from_transforms(T: npt.ArrayLike) -> NDArray[np.float64]:
+    """Pose vectors ``(..., 7)`` = ``(x, y, z, qx, qy, qz, qw)`` from transforms ``(..., 4, 4)``."""
+    T_arr = check_transforms(T)
+    return np.concatenate([T_arr[..., :3, 3], quat_from_matrix(T_arr[..., :3, :3])], axis=-1)
+
+
+def quat_wxyz_from_xyzw(quat: npt.ArrayLike) -> NDArray[np.float64]:
+    """Reorder ``(x, y, z, w)`` quaternions to ``(w, x, y, z)`` (MuJoCo order)."""
+    q = np.asarray(quat, dtype=np.float64)
+    return np.concatenate([q[..., 3:4], q[..., :3]], axis=-1)
+
+
+def quat_xyzw_from_wxyz(quat: npt.ArrayLike) -> NDArray[np.float64]:
+    """Reorder ``(w, x, y, z)`` (MuJoCo order) quaternions to ``(x, y, z, w)``."""
+    q = np.asarray(quat, dtype=np.float64)
+    return np.concatenate([q[..., 1:], q[..., 0:1]], axis=-1)

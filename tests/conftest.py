@@ -1,0 +1,28 @@
+"""Shared fixtures. Data from ../shared is for tests only; the product never needs it."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = Path(os.environ.get("SLOSHLAB_SHARED", REPO.parent / "shared"))
+MATRIX = SHARED / "data" / "matrix"
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    """A seeded random generator."""
+    return np.random.default_rng(20261214)
+
+
+@pytest.fixture(scope="session")
+def matrix_dir() -> Path:
+    """The lab's MATRIX data set (../shared/data/matrix); fails loudly if absent."""
+    if not MATRIX.is_dir():
+        msg = f"lab data not found at {MATRIX}; set SLOSHLAB_SHARED to the shared/ folder"
+        raise FileNotFoundError(msg)
+    return MATRIX
