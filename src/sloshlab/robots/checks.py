@@ -1,0 +1,165 @@
+"""Feasibility checks of joint trajectories (thesis §3.2.3 "continuity check").
+
+:func:`check_joint_trajectory` measures, per joint, the position-limit margins, the
+largest step between samples, the peak speed against ``v_max / safety_factor`` (the
+thesis uses a safety factor of 2) and, where the robot has acceleration limits, the peak
+acceleration. It returns a report; it does not raise on a failed check, because a report
+with the worst offenders is what a user needs to fix a trajectory.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
+
+from sloshlab._validation import check_finite, check_joints
+from sloshlab.errors import ShapeError
+from sloshlab.robots.model import RobotModel
+
+__all__ = ["JointCheckReport", "check_joint_trajectory"]
+
+#: The thesis' joint-velocity safety factor.
+DEFAULT_SAFETY_FACTOR = 2.0
+
+
+@dataclass(frozen=True, slots=True)
+class JointCheckReport:
+    """Result of :func:`check_joint_trajectory` (SI units, per joint arrays of shape (6,)).
+
+    Attributes
+    ----------
+    ok : bool
+        True when every check passed.
+    failures : list of str
+        One line per failed check, worst first.
+    max_speed, speed_limit : ndarray
+        Peak |q_dot| [rad/s] and the allowed ``v_max / safety_factor``.
+    max_speed_index : ndarray of int
+        Sample where the peak speed occurs.
+    max_accel, accel_limit : ndarray or None
+        Peak |q_ddot| [rad/s^2] and the robot's limit (None when the robot has none).
+    min_margin : ndarray
+        Smallest distance to a position limit [rad] (negative: violated).
+    max_step : ndarray
+        Largest |q[k+1] - q[k]| [rad].
+    """
+
+    ok: bool
+    failures: list[str]
+    max_speed: NDArray[np.float64]
+    speed_limit: NDArray[np.float64]
+    max_speed_index: NDArray[np.int64]
+    max_accel: NDArray[np.float64] | None
+    accel_limit: NDArray[np.float64] | None
+    min_margin: NDArray[np.float64]
+    max_step: NDArray[np.float64]
+    safety_factor: float = field(default=DEFAULT_SAFETY_FACTOR)
+
+    def format_table(self) -> str:
+        """Per-joint table in degrees (human units at the edge)."""
+        head = "joint  max speed [deg/s]  allowed [deg/s]  use   limit margin [deg]  max step [deg]"
+        lines = [head]
+        for j in range(6):
+            use = self.max_speed[j] / self.speed_limit[j]
+            lines.append(
+                f"  q{j + 1}   {np.degrees(self.max_speed[j]):17.2f}  {np.degrees(self.speed_limit[j]):15.2f}"
+                f"  {use:4.0%}  {np.degrees(self.min_margin[j]):18.2f}  {np.degrees(self.max_step[j]):14.4f}"
+            )
+        return "\n".join(lines)
+
+
+def check_joint_trajectory(
+    robot: RobotModel,
+    t: npt.ArrayLike,
+    q: npt.ArrayLike,
+    *,
+    safety_factor: float = DEFAULT_SAFETY_FACTOR,
+    check_acceleration: bool = True,
+) -> JointCheckReport:
+    """Check a joint trajectory against the robot's limits.
+
+    Parameters
+    ----------
+    robot : RobotModel
+    t : array-like, shape (n_steps,)
+        Strictly increasing time [s].
+    q : array-like, shape (n_steps, 6)
+        Joint angles [rad].
+    safety_factor : float, optional
+        Speeds must stay below ``v_max / safety_factor`` (default 2, the thesis' rule).
+    check_acceleration : bool, optional
+        Also compare peak accelerations with the robot's limits, when it has them.
+
+    Returns
+    -------
+    JointCheckReport
+
+    Raises
+    ------
+    ShapeError
+        Bad shapes, NaN, or time stamps that do not strictly increase.
+    """
+    q_arr = check_joints(q)
+    t_arr = check_finite(t, name="time")
+    if q_arr.ndim != 2 or t_arr.shape != (q_arr.shape[0],) or q_arr.shape[0] < 2:
+        msg = f"Expected t (n,) and q (n, 6) with n >= 2, got {t_arr.shape} and {q_arr.shape}"
+        raise ShapeError(msg)
+    dt = np.diff(t_arr)
+    if (dt <= 0).any():
+        k = int(np.flatnonzero(dt <= 0)[0]) + 1
+        msg = f"time stamps must strictly increase; sample {k} has t = {t_arr[k]} after {t_arr[k - 1]}"
+        raise ShapeError(msg)
+    if not safety_factor >= 1.0:
+        msg = f"safety_factor must be >= 1, got {safety_factor}"
+        raise ShapeError(msg)
+    dq = np.diff(q_arr, axis=0)
+    speed = np.abs(dq) / dt[:, None]
+    max_speed = speed.max(axis=0)
+    max_speed_index = speed.argmax(axis=0) + 1
+    speed_limit = robot.velocity_limits / safety_factor
+    lo, hi = robot.joint_limits[:, 0], robot.joint_limits[:, 1]
+    margin = np.minimum(q_arr - lo, hi - q_arr).min(axis=0)
+    max_step = np.abs(dq).max(axis=0)
+    failures: list[tuple[float, str]] = []
+    for j in range(6):
+        if margin[j] < 0:
+            k = int(np.argmin(np.minimum(q_arr[:, j] - lo[j], hi[j] - q_arr[:, j])))
+            failures.append((10.0 - margin[j], (
+                f"joint {j + 1} leaves its limits at sample {k} (t = {t_arr[k]:.3f} s): "
+                f"{np.degrees(q_arr[k, j]):.2f} deg not in [{np.degrees(lo[j]):.0f}, {np.degrees(hi[j]):.0f}] deg")))
+        if max_speed[j] > speed_limit[j]:
+            k = int(max_speed_index[j])
+            ratio = max_speed[j] / speed_limit[j]
+            failures.append((ratio, (
+                f"joint {j + 1} speed {max_speed[j]:.3f} rad/s at sample {k} (t = {t_arr[k]:.3f} s) "
+                f"exceeds v_max/{safety_factor:g} = {speed_limit[j]:.3f} rad/s ({ratio:.2f}x)")))
+    max_accel = accel_limit = None
+    if check_acceleration and robot.acceleration_limits is not None and q_arr.shape[0] >= 3:
+        vel = dq / dt[:, None]
+        tm = 0.5 * (t_arr[1:] + t_arr[:-1])
+        acc = np.abs(np.diff(vel, axis=0)) / np.diff(tm)[:, None]
+        max_accel = acc.max(axis=0)
+        accel_limit = robot.acceleration_limits
+        for j in range(6):
+            if max_accel[j] > accel_limit[j]:
+                k = int(acc[:, j].argmax()) + 1
+                ratio = max_accel[j] / accel_limit[j]
+                failures.append((ratio, (
+                    f"joint {j + 1} acceleration {max_accel[j]:.2f} rad/s^2 at sample {k} "
+                    f"(t = {t_arr[k]:.3f} s) exceeds {accel_limit[j]:.2f} rad/s^2 ({ratio:.2f}x)")))
+    failures.sort(key=lambda x: -x[0])
+    return JointCheckReport(
+        ok=not failures,
+        failures=[f for _, f in failures],
+        max_speed=max_speed,
+        speed_limit=speed_limit,
+        max_speed_index=max_speed_index,
+        max_accel=max_accel,
+        accel_limit=accel_limit,
+        min_margin=margin,
+        max_step=max_step,
+        safety_factor=safety_factor,
+    )

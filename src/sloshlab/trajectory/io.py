@@ -1,0 +1,350 @@
+"""Reading and writing trajectory CSV files (end-effector and joint).
+
+End-effector (EE) files hold ``t, x, y, z, qx, qy, qz, qw``: time [s], position [m] and a
+unit quaternion ``(x, y, z, w)``. Two layouts are read and written:
+
+* the *thesis* layout of the lab's files: no header, ``;``-separated (``,`` is accepted
+  too);
+* a *headed* layout: one header line naming the columns, ``,``-separated.
+
+The lab's EE files are **relative to the start pose** of the tool centre point (TCP):
+the position is a displacement in base-aligned axes and the rotation is post-multiplied
+in the start TCP frame, i.e. ``p(k) = p0 + p_csv(k)`` and ``R(k) = R0 @ R_csv(k)``; see
+:func:`sloshlab.trajectory.io.absolute_tcp_poses`.
+
+Joint files hold ``q1..q6`` [rad] with or without a leading time column, with or without
+a header.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
+
+from sloshlab.errors import DataFileError
+from sloshlab.frames import matrix_from_quat, transform_from
+
+__all__ = [
+    "EETrajectory",
+    "JointTrajectory",
+    "absolute_tcp_poses",
+    "read_ee_csv",
+    "read_joint_csv",
+    "write_ee_csv",
+    "write_joint_csv",
+]
+
+EE_COLUMNS = ("t", "x", "y", "z", "qx", "qy", "qz", "qw")
+JOINT_COLUMNS = ("t", "q1", "q2", "q3", "q4", "q5", "q6")
+#: Tolerance on quaternion norms read from files (the lab writes 15 digits).
+QUAT_NORM_TOL = 1e-6
+#: Default sample period of files without a time column [s] (the lab's 500 Hz).
+DEFAULT_DT = 0.002
+
+
+@dataclass(frozen=True, slots=True)
+class EETrajectory:
+    """An end-effector trajectory sampled in time.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n_steps,)
+        Strictly increasing time stamps [s].
+    pose : ndarray, shape (n_steps, 7)
+        ``(x, y, z, qx, qy, qz, qw)``: position [m] and unit quaternion.
+    """
+
+    t: NDArray[np.float64]
+    pose: NDArray[np.float64]
+
+    def transforms(self) -> NDArray[np.float64]:
+        """Return the poses as homogeneous transforms, shape ``(n_steps, 4, 4)``."""
+        return transform_from(matrix_from_quat(self.pose[:, 3:]), self.pose[:, :3])
+
+    @property
+    def duration(self) -> float:
+        """Time span of the trajectory [s]."""
+        return float(self.t[-1] - self.t[0])
+
+
+@dataclass(frozen=True, slots=True)
+class JointTrajectory:
+    """A joint trajectory sampled in time.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n_steps,)
+        Strictly increasing time stamps [s].
+    q : ndarray, shape (n_steps, 6)
+        Joint positions [rad] in the controller convention.
+    """
+
+    t: NDArray[np.float64]
+    q: NDArray[np.float64]
+
+
+def _read_table(path: Path, n_expected: tuple[int, ...]) -> tuple[NDArray[np.float64], list[str] | None]:
+    """Read a numeric CSV table; return the values and the header (or None)."""
+    try:
+        text = path.read_text()
+    except OSError as err:
+        msg = f"{path}: cannot read file ({err.strerror})"
+        raise DataFileError(msg) from err
+    lines = text.splitlines()
+    if not lines:
+        msg = f"{path}: file is empty"
+        raise DataFileError(msg)
+    sep = ";" if ";" in lines[0] else ","
+    header: list[str] | None = None
+    first = lines[0].split(sep)
+    try:
+        [float(v) for v in first]
+    except ValueError:
+        header = [h.strip().lower() for h in first]
+    start = 1 if header is not None else 0
+    rows: list[list[str]] = []
+    line_numbers: list[int] = []
+    for i, line in enumerate(lines[start:], start=start + 1):
+        if not line.strip():
+            continue
+        fields = line.split(sep)
+        if len(fields) not in n_expected:
+            expected = " or ".join(str(n) for n in n_expected)
+            msg = f"{path}: row {i} has {len(fields)} columns; expected {expected}"
+            raise DataFileError(msg)
+        if rows and len(fields) != len(rows[0]):
+            msg = (
+                f"{path}: row {i} has {len(fields)} columns but row {line_numbers[0]} "
+                f"has {len(rows[0])}"
+            )
+            raise DataFileError(msg)
+        rows.append(fields)
+        line_numbers.append(i)
+    if not rows:
+        msg = f"{path}: no data rows"
+        raise DataFileError(msg)
+    try:
+        values = np.array(rows, dtype=np.float64)
+    except ValueError:
+        for i, fields in zip(line_numbers, rows, strict=True):
+            for j, field in enumerate(fields):
+                try:
+                    float(field)
+                except ValueError:
+                    msg = f"{path}: row {i}, column {j + 1}: {field.strip()!r} is not a number"
+                    raise DataFileError(msg) from None
+        raise
+    bad = ~np.isfinite(values)
+    if bad.any():
+        r, c = np.argwhere(bad)[0]
+        msg = f"{path}: row {line_numbers[r]}, column {c + 1} is {values[r, c]} (NaN or infinite)"
+        raise DataFileError(msg)
+    if header is not None and len(header) != values.shape[1]:
+        msg = f"{path}: header has {len(header)} names but rows have {values.shape[1]} columns"
+        raise DataFileError(msg)
+    return values, header
+
+
+def _check_time(path: Path, t: NDArray[np.float64], row_offset: int) -> None:
+    dt = np.diff(t)
+    bad = np.flatnonzero(dt <= 0)
+    if bad.size:
+        k = int(bad[0]) + 1
+        word = "duplicated" if dt[bad[0]] == 0 else "decreasing"
+        msg = (
+            f"{path}: row {k + row_offset}: time {t[k]!r} s is {word} "
+            f"(previous row has {t[k - 1]!r} s); time stamps must strictly increase"
+        )
+        raise DataFileError(msg)
+
+
+def _columns_by_header(path: Path, header: list[str], names: tuple[str, ...]) -> list[int]:
+    aliases = {"time": "t", "t_s": "t", "time_s": "t"}
+    canon = [aliases.get(h, h) for h in header]
+    missing = [n for n in names if n not in canon]
+    if missing:
+        msg = f"{path}: header {header} lacks column(s) {missing}; expected {list(names)}"
+        raise DataFileError(msg)
+    return [canon.index(n) for n in names]
+
+
+def read_ee_csv(path: str | Path) -> EETrajectory:
+    """Read an end-effector trajectory CSV (thesis or headed layout).
+
+    Parameters
+    ----------
+    path : str or Path
+        File with columns ``t, x, y, z, qx, qy, qz, qw`` [s, m, -]; ``;`` or ``,``
+        separated; optional header line.
+
+    Returns
+    -------
+    EETrajectory
+        Time and pose vectors; quaternions are renormalised (after the norm check).
+
+    Raises
+    ------
+    DataFileError
+        Unreadable file, wrong column count, a non-number, NaN, time stamps that do not
+        strictly increase, or a quaternion whose norm is off 1 by more than 1e-6. The
+        message names the file and the row.
+    """
+    p = Path(path)
+    values, header = _read_table(p, (8,))
+    row_offset = 2 if header is not None else 1
+    if header is not None:
+        values = values[:, _columns_by_header(p, header, EE_COLUMNS)]
+    t = values[:, 0].copy()
+    _check_time(p, t, row_offset)
+    quat = values[:, 4:8]
+    norm = np.linalg.norm(quat, axis=1)
+    bad = np.flatnonzero(np.abs(norm - 1.0) > QUAT_NORM_TOL)
+    if bad.size:
+        k = int(bad[0])
+        msg = (
+            f"{p}: row {k + row_offset}: quaternion (qx, qy, qz, qw) = {quat[k].tolist()} "
+            f"has norm {norm[k]:.9f}; expected a unit quaternion"
+        )
+        raise DataFileError(msg)
+    pose = values[:, 1:8].copy()
+    pose[:, 3:] /= norm[:, None]
+    return EETrajectory(t=t, pose=pose)
+
+
+def write_ee_csv(
+    path: str | Path,
+    t: npt.ArrayLike,
+    pose: npt.ArrayLike,
+    *,
+    layout: str = "headed",
+) -> Path:
+    """Write an end-effector trajectory CSV.
+
+    Parameters
+    ----------
+    path : str or Path
+        Output file.
+    t : array-like, shape (n_steps,)
+        Time [s].
+    pose : array-like, shape (n_steps, 7)
+        ``(x, y, z, qx, qy, qz, qw)`` [m, -].
+    layout : {"headed", "thesis"}
+        ``"headed"``: header line and ``,``; ``"thesis"``: no header and ``;`` as the
+        lab's files.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    t_arr = np.asarray(t, dtype=np.float64)
+    pose_arr = np.asarray(pose, dtype=np.float64)
+    if pose_arr.ndim != 2 or pose_arr.shape[1] != 7 or pose_arr.shape[0] != t_arr.shape[0]:
+        msg = f"Expected t (n,) and pose (n, 7), got {t_arr.shape} and {pose_arr.shape}"
+        raise DataFileError(msg)
+    return _write(Path(path), np.column_stack([t_arr, pose_arr]), EE_COLUMNS, layout)
+
+
+def _write(path: Path, table: NDArray[np.float64], names: tuple[str, ...], layout: str) -> Path:
+    if layout not in ("headed", "thesis"):
+        msg = f"layout must be 'headed' or 'thesis', got {layout!r}"
+        raise DataFileError(msg)
+    if not np.isfinite(table).all():
+        r, c = np.argwhere(~np.isfinite(table))[0]
+        msg = f"refusing to write {path}: row {r + 1}, column {names[c] if c < len(names) else c} is not finite"
+        raise DataFileError(msg)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if layout == "headed":
+        np.savetxt(path, table, delimiter=",", header=",".join(names), comments="", fmt="%.15g")
+    else:
+        np.savetxt(path, table, delimiter=";", fmt="%.15g")
+    return path
+
+
+def read_joint_csv(
+    path: str | Path,
+    *,
+    dt: float = DEFAULT_DT,
+    q_offset: npt.ArrayLike | None = None,
+) -> JointTrajectory:
+    """Read a joint trajectory CSV.
+
+    Accepts 6 columns ``q1..q6`` (no time: samples are ``dt`` apart from t = 0),
+    7 columns ``t, q1..q6``, with or without a header, ``,`` or ``;`` separated.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file; angles in [rad].
+    dt : float, optional
+        Sample period [s] for files without a time column (default 0.002 s).
+    q_offset : array-like, shape (6,), optional
+        Subtracted from every row, e.g. ``[0, 0, pi/2, 0, 0, 0]`` for the lab's 2024
+        joint files, whose q3 is offset by +pi/2.
+
+    Raises
+    ------
+    DataFileError
+        As :func:`read_ee_csv`, naming the file and row.
+    """
+    p = Path(path)
+    values, header = _read_table(p, (6, 7))
+    row_offset = 2 if header is not None else 1
+    if header is not None:
+        names = JOINT_COLUMNS if values.shape[1] == 7 else JOINT_COLUMNS[1:]
+        values = values[:, _columns_by_header(p, header, names)]
+    if values.shape[1] == 7:
+        t = values[:, 0].copy()
+        q = values[:, 1:].copy()
+    else:
+        if not (math.isfinite(dt) and dt > 0):
+            msg = f"dt must be a positive number of seconds, got {dt!r}"
+            raise DataFileError(msg)
+        t = np.arange(values.shape[0]) * dt
+        q = values.copy()
+    _check_time(p, t, row_offset)
+    if q_offset is not None:
+        q = q - np.asarray(q_offset, dtype=np.float64)
+    return JointTrajectory(t=t, q=q)
+
+
+def write_joint_csv(
+    path: str | Path, t: npt.ArrayLike, q: npt.ArrayLike, *, layout: str = "headed"
+) -> Path:
+    """Write ``t, q1..q6`` [s, rad]; ``layout`` as in :func:`write_ee_csv`."""
+    t_arr = np.asarray(t, dtype=np.float64)
+    q_arr = np.asarray(q, dtype=np.float64)
+    if q_arr.ndim != 2 or q_arr.shape[1] != 6 or q_arr.shape[0] != t_arr.shape[0]:
+        msg = f"Expected t (n,) and q (n, 6), got {t_arr.shape} and {q_arr.shape}"
+        raise DataFileError(msg)
+    return _write(Path(path), np.column_stack([t_arr, q_arr]), JOINT_COLUMNS, layout)
+
+
+def absolute_tcp_poses(
+    relative: npt.ArrayLike, tcp2base_start: npt.ArrayLike
+) -> NDArray[np.float64]:
+    """Compose relative EE poses with the start TCP pose (the lab's convention).
+
+    Parameters
+    ----------
+    relative : array-like, shape (n_steps, 4, 4)
+        Poses relative to the start: translation in base-aligned axes, rotation in the
+        start TCP frame.
+    tcp2base_start : array-like, shape (4, 4)
+        Start pose of the TCP in the base frame.
+
+    Returns
+    -------
+    ndarray, shape (n_steps, 4, 4)
+        TCP poses in the base frame: ``p = p0 + p_rel`` and ``R = R0 @ R_rel``.
+    """
+    rel = np.asarray(relative, dtype=np.float64)
+    start = np.asarray(tcp2base_start, dtype=np.float64)
+    R = start[:3, :3] @ rel[..., :3, :3]
+    p = start[:3, 3] + rel[..., :3, 3]
+    return transform_from(R, p)
