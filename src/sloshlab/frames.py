@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from sloshlab._validation import check_quaternions, check_transforms
 
 __all__ = [
+    "compose_relative_poses",
     "invert_transforms",
     "matrix_from_quat",
     "pose_vectors_from_transforms",
@@ -145,3 +146,29 @@ def quat_xyzw_from_wxyz(quat: npt.ArrayLike) -> NDArray[np.float64]:
     """Reorder ``(w, x, y, z)`` (MuJoCo order) quaternions to ``(x, y, z, w)``."""
     q = np.asarray(quat, dtype=np.float64)
     return np.concatenate([q[..., 1:], q[..., 0:1]], axis=-1)
+
+
+def compose_relative_poses(
+    relative: npt.ArrayLike, start: npt.ArrayLike
+) -> NDArray[np.float64]:
+    """Put poses given relative to a start pose into the start pose's parent frame.
+
+    This is the convention of the lab's end-effector files: the translation is a
+    displacement in the *parent* (robot base) axes and the rotation is post-multiplied
+    in the *start* frame, ``p = p0 + p_rel`` and ``R = R0 @ R_rel``. (It is not the
+    plain composition ``start @ relative``, whose translation would be in the start frame.)
+
+    Parameters
+    ----------
+    relative : array-like, shape (..., 4, 4)
+        Relative poses.
+    start : array-like, shape (4, 4)
+        Start pose in the parent frame.
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 4)
+    """
+    rel = np.asarray(relative, dtype=np.float64)
+    st = np.asarray(start, dtype=np.float64)
+    return transform_from(st[:3, :3] @ rel[..., :3, :3], st[:3, 3] + rel[..., :3, 3])

@@ -29,8 +29,9 @@ __all__ = [
     "write_series_csv",
 ]
 
-#: Largest plausible sloshing height [m]. The lab containers hold 49-80 mm of liquid in a
-#: 35-49 mm radius; a free-surface peak above 0.2 m means a unit mistake (mm read as m).
+#: Largest plausible sloshing height [m]. The lab containers hold 49-80 mm of liquid
+#: in a 35-49 mm radius; a free-surface peak above 0.2 m means a unit mistake (mm
+#: read as m).
 MAX_PLAUSIBLE_ETA = 0.2
 #: Peak ratio between two series above which they are taken to be in different units.
 #: A mm/m mix-up gives a ratio of 1000; real model errors stay far below 200.
@@ -259,12 +260,17 @@ def repair_gaps(
     # 2. trim and fill NaN
     valid = np.isfinite(e_arr)
     if valid.sum() < 2:
-        msg = f"{label}: fewer than two valid samples ({int(valid.sum())} of {valid.size})"
+        n_ok = int(valid.sum())
+        msg = f"{label}: fewer than two valid samples ({n_ok} of {valid.size})"
         raise ShapeError(msg)
     first = int(np.argmax(valid))
     last = valid.size - 1 - int(np.argmax(valid[::-1]))
     head, tail = first, valid.size - 1 - last
-    t_arr, e_arr, valid = t_arr[first : last + 1], e_arr[first : last + 1], valid[first : last + 1]
+    t_arr, e_arr, valid = (
+        t_arr[first : last + 1],
+        e_arr[first : last + 1],
+        valid[first : last + 1],
+    )
     filled: list[tuple[float, float, int]] = []
     if not valid.all():
         bad = ~valid
@@ -275,7 +281,8 @@ def repair_gaps(
             span = float(t_arr[b + 1] - t_arr[a - 1])
             if span > max_gap:
                 msg = (
-                    f"{label}: a hole of {b - a + 1} sample(s) from t = {t_arr[a]:.3f} s "
+                    f"{label}: a hole of {b - a + 1} sample(s) from "
+                    f"t = {t_arr[a]:.3f} s "
                     f"to {t_arr[b]:.3f} s spans {span:.3f} s between valid samples, "
                     f"more than max_gap = {max_gap} s; it cannot be interpolated"
                 )
@@ -286,7 +293,9 @@ def repair_gaps(
     return t_arr, e_arr, Repair(tuple(filled), inserted, head, tail)
 
 
-def _parse_header(header: list[str], path: Path) -> tuple[int | None, int | None, int, float]:
+def _parse_header(
+    header: list[str], path: Path
+) -> tuple[int | None, int | None, int, float]:
     names = [h.strip().lower() for h in header]
     frame_col = names.index("frame") if "frame" in names else None
     time_col = next((names.index(c) for c in _TIME_COLUMNS if c in names), None)
@@ -300,7 +309,8 @@ def _parse_header(header: list[str], path: Path) -> tuple[int | None, int | None
     if len(eta_cols) > 1:
         exact = [i for i in eta_cols if names[i] in ("eta_mm", "eta_m")]
         if len(exact) != 1:
-            msg = f"{path}: several height columns {[header[i] for i in eta_cols]}; keep one"
+            cols = [header[i] for i in eta_cols]
+            msg = f"{path}: several height columns {cols}; keep one"
             raise DataFileError(msg)
         eta_cols = exact
     eta_col = eta_cols[0]
@@ -313,7 +323,8 @@ def _parse_header(header: list[str], path: Path) -> tuple[int | None, int | None
         raise DataFileError(msg)
     if frame_col is None and time_col is None:
         msg = (
-            f"{path}: no time column; expected one of frame, {', '.join(_TIME_COLUMNS)} "
+            f"{path}: no time column; expected one of frame, "
+            f"{', '.join(_TIME_COLUMNS)} "
             f"(got {header})"
         )
         raise DataFileError(msg)
@@ -374,7 +385,7 @@ def read_series_csv(
         raise DataFileError(msg) from err
     rows = [r for r in rows if r and any(c.strip() for c in r)]
     if len(rows) < 3:
-        msg = f"{path}: expected a header and at least two data rows, got {len(rows)} row(s)"
+        msg = f"{path}: expected a header and two or more data rows, got {len(rows)}"
         raise DataFileError(msg)
     frame_col, time_col, eta_col, scale = _parse_header(rows[0], path)
     use_frame = frame_col is not None and (fps is not None or time_col is None)
@@ -394,7 +405,10 @@ def read_series_csv(
             try:
                 out[k] = float(cell)
             except ValueError as err:
-                msg = f"{path}, line {line}, column {rows[0][col]!r}: {what} {cell!r} is not a number"
+                msg = (
+                    f"{path}, line {line}, column {rows[0][col]!r}: {what} {cell!r} "
+                    "is not a number"
+                )
                 raise DataFileError(msg) from err
     if use_frame:
         assert fps is not None
@@ -409,13 +423,16 @@ def read_series_csv(
             t, eta, rep = repair_gaps(t, eta, max_gap=max_gap, label=label)
         else:
             rep = Repair()
-        series = Series(t, eta * scale, name or path.stem, str(path), rep if rep.changed else None)
+        series = Series(
+            t, eta * scale, name or path.stem, str(path), rep if rep.changed else None
+        )
     except ShapeError as err:
         raise DataFileError(str(err)) from err
     peak = float(np.max(np.abs(series.eta)))
     if peak > MAX_PLAUSIBLE_ETA:
         msg = (
-            f"{path}: |eta| reaches {peak:.4g} m in column {rows[0][eta_col]!r}, above the "
+            f"{path}: |eta| reaches {peak:.4g} m in column {rows[0][eta_col]!r}, "
+            "above the "
             f"plausible {MAX_PLAUSIBLE_ETA} m; are the values in mm but labelled m?"
         )
         raise DataFileError(msg)
@@ -437,7 +454,9 @@ def write_series_csv(path: str | Path, series: Series) -> Path:
     return path
 
 
-def check_unit_consistency(measured: Series, model: Series, *, strict: bool = True) -> None:
+def check_unit_consistency(
+    measured: Series, model: Series, *, strict: bool = True
+) -> None:
     """Refuse a pair of series whose peaks differ by a unit-like factor.
 
     Raises

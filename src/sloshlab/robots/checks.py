@@ -5,6 +5,11 @@ largest step between samples, the peak speed against ``v_max / safety_factor`` (
 thesis uses a safety factor of 2) and, where the robot has acceleration limits, the peak
 acceleration. It returns a report; it does not raise on a failed check, because a report
 with the worst offenders is what a user needs to fix a trajectory.
+
+Accelerations are compared with the robot's acceleration limits where it has them, but
+by default an excess is a *warning*, not a failure: the thesis checks positions and
+speeds only, and the Smart SiX acceleration limits (from the lab's ``SmartSix.m``) have
+no stated source.
 """
 
 from __future__ import annotations
@@ -35,6 +40,8 @@ class JointCheckReport:
         True when every check passed.
     failures : list of str
         One line per failed check, worst first.
+    warnings : list of str
+        Checks reported but not failed (acceleration excess by default).
     max_speed, speed_limit : ndarray
         Peak |q_dot| [rad/s] and the allowed ``v_max / safety_factor``.
     max_speed_index : ndarray of int
@@ -49,6 +56,7 @@ class JointCheckReport:
 
     ok: bool
     failures: list[str]
+    warnings: list[str]
     max_speed: NDArray[np.float64]
     speed_limit: NDArray[np.float64]
     max_speed_index: NDArray[np.int64]
@@ -77,7 +85,7 @@ def check_joint_trajectory(
     q: npt.ArrayLike,
     *,
     safety_factor: float = DEFAULT_SAFETY_FACTOR,
-    check_acceleration: bool = True,
+    acceleration: str = "warn",
 ) -> JointCheckReport:
     """Check a joint trajectory against the robot's limits.
 
@@ -90,8 +98,9 @@ def check_joint_trajectory(
         Joint angles [rad].
     safety_factor : float, optional
         Speeds must stay below ``v_max / safety_factor`` (default 2, the thesis' rule).
-    check_acceleration : bool, optional
-        Also compare peak accelerations with the robot's limits, when it has them.
+    acceleration : {"warn", "fail", "off"}, optional
+        What an acceleration above the robot's limits (where it has them) is: a warning
+        (default), a failure, or not checked.
 
     Returns
     -------
@@ -111,6 +120,9 @@ def check_joint_trajectory(
     if (dt <= 0).any():
         k = int(np.flatnonzero(dt <= 0)[0]) + 1
         msg = f"time stamps must strictly increase; sample {k} has t = {t_arr[k]} after {t_arr[k - 1]}"
+        raise ShapeError(msg)
+    if acceleration not in ("warn", "fail", "off"):
+        msg = f"acceleration must be 'warn', 'fail' or 'off', got {acceleration!r}"
         raise ShapeError(msg)
     if not safety_factor >= 1.0:
         msg = f"safety_factor must be >= 1, got {safety_factor}"
@@ -137,7 +149,8 @@ def check_joint_trajectory(
                 f"joint {j + 1} speed {max_speed[j]:.3f} rad/s at sample {k} (t = {t_arr[k]:.3f} s) "
                 f"exceeds v_max/{safety_factor:g} = {speed_limit[j]:.3f} rad/s ({ratio:.2f}x)")))
     max_accel = accel_limit = None
-    if check_acceleration and robot.acceleration_limits is not None and q_arr.shape[0] >= 3:
+    accel_msgs: list[tuple[float, str]] = []
+    if acceleration != "off" and robot.acceleration_limits is not None and q_arr.shape[0] >= 3:
         vel = dq / dt[:, None]
         tm = 0.5 * (t_arr[1:] + t_arr[:-1])
         acc = np.abs(np.diff(vel, axis=0)) / np.diff(tm)[:, None]
@@ -147,13 +160,18 @@ def check_joint_trajectory(
             if max_accel[j] > accel_limit[j]:
                 k = int(acc[:, j].argmax()) + 1
                 ratio = max_accel[j] / accel_limit[j]
-                failures.append((ratio, (
+                accel_msgs.append((ratio, (
                     f"joint {j + 1} acceleration {max_accel[j]:.2f} rad/s^2 at sample {k} "
                     f"(t = {t_arr[k]:.3f} s) exceeds {accel_limit[j]:.2f} rad/s^2 ({ratio:.2f}x)")))
+    if acceleration == "fail":
+        failures.extend(accel_msgs)
+        accel_msgs = []
     failures.sort(key=lambda x: -x[0])
+    accel_msgs.sort(key=lambda x: -x[0])
     return JointCheckReport(
         ok=not failures,
         failures=[f for _, f in failures],
+        warnings=[f for _, f in accel_msgs],
         max_speed=max_speed,
         speed_limit=speed_limit,
         max_speed_index=max_speed_index,

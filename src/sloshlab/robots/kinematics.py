@@ -29,6 +29,7 @@ import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
 
+from sloshlab._fastmath import sincos
 from sloshlab._validation import check_joints, check_transforms
 from sloshlab.robots.model import RobotModel
 from sloshlab.robots.tool import Tool, tool_matrix
@@ -67,14 +68,16 @@ def _apply_rotation_right(
 def _opw_fk_impl(robot: RobotModel, q: NDArray[np.float64], F: NDArray[np.float64]) -> NDArray[np.float64]:
     """FK without checks: q (N, 6) -> (N, 4, 4); F = OPW-tool-to-output rotation."""
     p = robot.opw
-    t = q * robot.opw_sign
-    s1, c1 = np.sin(t[:, 0]), np.cos(t[:, 0])
-    s2, c2 = np.sin(t[:, 1]), np.cos(t[:, 1])
-    t23 = t[:, 1] + t[:, 2]
-    s23, c23 = np.sin(t23), np.cos(t23)
-    s4, c4 = np.sin(t[:, 3]), np.cos(t[:, 3])
-    s5, c5 = np.sin(t[:, 4]), np.cos(t[:, 4])
-    s6, c6 = np.sin(t[:, 5]), np.cos(t[:, 5])
+    # Work on (6, N) rows: contiguous per joint, one vectorised sincos for all angles.
+    t = np.ascontiguousarray((q * robot.opw_sign).T)
+    t[2] += t[1]  # theta2 + theta3
+    sn, cs = sincos(t)
+    s1, c1 = sn[0], cs[0]
+    s2, c2 = sn[1], cs[1]
+    s23, c23 = sn[2], cs[2]
+    s4, c4 = sn[3], cs[3]
+    s5, c5 = sn[4], cs[4]
+    s6, c6 = sn[5], cs[5]
     # Wrist rotation Rz(t4) Ry(t5) Rz(t6), columns e_j = (e0j, e1j, e2j).
     c4c5 = c4 * c5
     s4c5 = s4 * c5
@@ -107,6 +110,34 @@ def _opw_fk_impl(robot: RobotModel, q: NDArray[np.float64], F: NDArray[np.float6
     return out
 
 
+#: Poses per block in the batched kernels: the ~100 temporaries of a block then stay in
+#: the CPU cache, which makes the batched FK/IK 2-3x faster than one pass over 1e5 poses.
+CHUNK = 4096
+
+
+def _fk_batched(robot: RobotModel, q: NDArray[np.float64], F: NDArray[np.float64]) -> NDArray[np.float64]:
+    """:func:`_opw_fk_impl` over blocks of :data:`CHUNK` poses."""
+    n = q.shape[0]
+    if n <= CHUNK:
+        return _opw_fk_impl(robot, q, F)
+    out = np.empty((n, 4, 4))
+    for s in range(0, n, CHUNK):
+        out[s:s + CHUNK] = _opw_fk_impl(robot, q[s:s + CHUNK], F)
+    return out
+
+
+def _ik_batched(robot: RobotModel, T: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """:func:`_ik_impl` over blocks of :data:`CHUNK` poses."""
+    n = T.shape[0]
+    if n <= CHUNK:
+        return _ik_impl(robot, T)
+    q = np.empty((n, N_BRANCHES, 6))
+    valid = np.empty((n, N_BRANCHES), dtype=bool)
+    for s in range(0, n, CHUNK):
+        q[s:s + CHUNK], valid[s:s + CHUNK] = _ik_impl(robot, T[s:s + CHUNK])
+    return q, valid
+
+
 def fk(
     robot: RobotModel, q: npt.ArrayLike, *, tool: Tool | npt.ArrayLike | None = None
 ) -> NDArray[np.float64]:
@@ -135,7 +166,7 @@ def fk(
     """
     q_arr = check_joints(q)
     batch = q_arr.shape[:-1]
-    out = _opw_fk_impl(robot, q_arr.reshape(-1, 6), robot.flange_from_opw).reshape(*batch, 4, 4)
+    out = _fk_batched(robot, q_arr.reshape(-1, 6), robot.flange_from_opw).reshape(*batch, 4, 4)
     T_tool = tool_matrix(tool)
     if T_tool is not None:
         out = out @ T_tool
@@ -185,85 +216,120 @@ def _acos_checked(x: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[
     return np.arccos(np.clip(x, -1.0, 1.0)), ok
 
 
+def _wrap_near(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Wrap angles known to lie in (-3 pi, 3 pi] to (-pi, pi] with cheap arithmetic."""
+    return x - _TWO_PI * (x > np.pi) + _TWO_PI * (x <= -np.pi)
+
+
+_TWO_PI = 2.0 * np.pi
+
+
 def _ik_impl(robot: RobotModel, T: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-    """IK without checks: flange poses (N, 4, 4) -> q (N, 8, 6), valid (N, 8)."""
+    """IK without checks: flange poses (N, 4, 4) -> q (N, 8, 6), valid (N, 8).
+
+    No sin/cos of computed angles is evaluated with libm: the sines and cosines the
+    wrist needs come from one vectorised :func:`sincos` call on the four arm solutions,
+    and those of q4 and q5 straight from the rotation matrix.
+    """
     prm = robot.opw
     n = T.shape[0]
     F = robot.flange_from_opw
-    # OPW tool rotation R = R_flange @ F^T.
+    # OPW tool rotation R = R_flange @ F^T, position p.
     Rf = [[T[:, i, j] for j in range(3)] for i in range(3)]
     R = _apply_rotation_right(Rf, np.ascontiguousarray(F.T))
-    # Wrist centre.
     cx = T[:, 0, 3] - prm.c4 * R[0][2]
     cy = T[:, 1, 3] - prm.c4 * R[1][2]
     cz = T[:, 2, 3] - prm.c4 * R[2][2]
     rho2 = cx * cx + cy * cy - prm.b * prm.b
     ok_rho = rho2 >= 0.0
-    nx1 = np.sqrt(np.maximum(rho2, 0.0)) - prm.a1
+    rho = np.sqrt(np.maximum(rho2, 0.0))
+    nx1 = rho - prm.a1
     tmp1 = np.arctan2(cy, cx)
-    tmp2 = np.arctan2(prm.b, nx1 + prm.a1)
-    th1_i = tmp1 - tmp2
-    th1_ii = tmp1 + tmp2 - np.pi
+    if prm.b == 0.0:
+        th1_i = tmp1
+        th1_ii = tmp1 - np.pi
+        th1_ii += _TWO_PI * (th1_ii <= -np.pi)
+    else:
+        tmp2 = np.arctan2(prm.b, rho)
+        th1_i = _wrap_near(tmp1 - tmp2)
+        th1_ii = _wrap_near(tmp1 + tmp2 - np.pi)
     tmp3 = cz - prm.c1
-    s1_2 = nx1 * nx1 + tmp3 * tmp3
     tmp4 = nx1 + 2.0 * prm.a1
+    s1_2 = nx1 * nx1 + tmp3 * tmp3
     s2_2 = tmp4 * tmp4 + tmp3 * tmp3
     kappa_2 = prm.a2 * prm.a2 + prm.c3 * prm.c3
     c2_2 = prm.c2 * prm.c2
     with np.errstate(divide="ignore", invalid="ignore"):
         s1 = np.sqrt(s1_2)
         s2 = np.sqrt(s2_2)
-        a13, ok13 = _acos_checked((s1_2 + c2_2 - kappa_2) / (2.0 * s1 * prm.c2))
-        a15, ok15 = _acos_checked((s2_2 + c2_2 - kappa_2) / (2.0 * s2 * prm.c2))
-        tmp9 = 2.0 * prm.c2 * np.sqrt(kappa_2)
-        a11, ok11 = _acos_checked((s1_2 - c2_2 - kappa_2) / tmp9)
-        a12, ok12 = _acos_checked((s2_2 - c2_2 - kappa_2) / tmp9)
+        a13, ok13 = _acos_checked((s1_2 + (c2_2 - kappa_2)) / ((2.0 * prm.c2) * s1))
+        a15, ok15 = _acos_checked((s2_2 + (c2_2 - kappa_2)) / ((2.0 * prm.c2) * s2))
+        inv9 = 1.0 / (2.0 * prm.c2 * np.sqrt(kappa_2))
+        a11, ok11 = _acos_checked((s1_2 - (c2_2 + kappa_2)) * inv9)
+        a12, ok12 = _acos_checked((s2_2 - (c2_2 + kappa_2)) * inv9)
     tmp14 = np.arctan2(nx1, tmp3)
     tmp16 = np.arctan2(tmp4, tmp3)
-    psi3 = np.arctan2(prm.a2, prm.c3)
+    psi3 = float(np.arctan2(prm.a2, prm.c3))
     th1 = (th1_i, th1_i, th1_ii, th1_ii)
     th2 = (tmp14 - a13, tmp14 + a13, -a15 - tmp16, a15 - tmp16)
     th3 = (a11 - psi3, -a11 - psi3, a12 - psi3, -a12 - psi3)
-    ok_arm = (ok_rho & ok13 & ok11, ok_rho & ok13 & ok11, ok_rho & ok15 & ok12, ok_rho & ok15 & ok12)
+    ok_i = ok_rho & ok13 & ok11
+    ok_ii = ok_rho & ok15 & ok12
+    ok_arm = (ok_i, ok_i, ok_ii, ok_ii)
 
-    theta = np.empty((n, N_BRANCHES, 6))
+    # sin/cos of theta1 (two values) and theta2 + theta3 (four) in one call.
+    ang = np.empty((6, n))
+    ang[0] = th1_i
+    ang[1] = th1_ii
+    for m in range(4):
+        ang[2 + m] = th2[m] + th3[m]
+    sn, cs = sincos(ang)
+    sgn = robot.opw_sign
+    out = np.empty((n, N_BRANCHES, 6))
     valid = np.empty((n, N_BRANCHES), dtype=bool)
     for m in range(4):
-        sn1, cs1 = np.sin(th1[m]), np.cos(th1[m])
-        t23 = th2[m] + th3[m]
-        s23, c23 = np.sin(t23), np.cos(t23)
+        sn1, cs1 = sn[m // 2], cs[m // 2]
+        s23, c23 = sn[2 + m], cs[2 + m]
         w = [cs1 * R[0][j] + sn1 * R[1][j] for j in range(3)]
-        rce0 = [c23 * w[j] - s23 * R[2][j] for j in range(3)]
-        rce1 = [-sn1 * R[0][j] + cs1 * R[1][j] for j in range(3)]
-        rce2 = [s23 * w[j] + c23 * R[2][j] for j in range(3)]
-        s5 = np.hypot(rce0[2], rce1[2])
-        th5 = np.arctan2(s5, rce2[2])
-        th4 = np.arctan2(rce1[2], rce0[2])
-        th6 = np.arctan2(rce2[1], -rce2[0])
+        # Rows of the wrist rotation R_ce = R_0c^T R (only the entries needed).
+        rce00 = c23 * w[0] - s23 * R[2][0]
+        rce02 = c23 * w[2] - s23 * R[2][2]
+        rce10 = cs1 * R[1][0] - sn1 * R[0][0]
+        rce12 = cs1 * R[1][2] - sn1 * R[0][2]
+        rce20 = s23 * w[0] + c23 * R[2][0]
+        rce22 = s23 * w[2] + c23 * R[2][2]
+        s5 = np.sqrt(rce02 * rce02 + rce12 * rce12)
+        th5 = np.arctan2(s5, rce22)
         singular = s5 < WRIST_SINGULAR_EPS
-        if singular.any():
-            up = rce2[2] > 0.0
-            sum46 = np.arctan2(rce1[0], rce0[0])
-            diff46 = np.arctan2(-rce1[0], -rce0[0])
-            th4 = np.where(singular, 0.0, th4)
-            th6 = np.where(singular, np.where(up, sum46, -diff46), th6)
-        theta[:, m, 0] = th1[m]
-        theta[:, m, 1] = th2[m]
-        theta[:, m, 2] = th3[m]
-        theta[:, m, 3] = th4
-        theta[:, m, 4] = th5
-        theta[:, m, 5] = th6
-        theta[:, m + 4, 0] = th1[m]
-        theta[:, m + 4, 1] = th2[m]
-        theta[:, m + 4, 2] = th3[m]
-        theta[:, m + 4, 3] = th4 + np.pi
-        theta[:, m + 4, 4] = -th5
-        theta[:, m + 4, 5] = th6 - np.pi
+        # q4 from the wrist z axis; at the singularity only q4 +- q6 is defined: q4 = 0.
+        inv_s5 = 1.0 / np.where(singular, 1.0, s5)
+        cs4 = np.where(singular, 1.0, rce02 * inv_s5)
+        sn4 = rce12 * inv_s5 * ~singular
+        th4 = np.arctan2(sn4, cs4)
+        # q6 from the rotation left after Rz(q4) Ry(q5): consistent with the q4 actually
+        # used, so that a q4 error near the singularity does not reach the pose.
+        cs5 = rce22 / np.sqrt(s5 * s5 + rce22 * rce22)
+        sn5 = s5 / np.sqrt(s5 * s5 + rce22 * rce22)
+        cos6 = (cs4 * rce00 + sn4 * rce10) * cs5 - sn5 * rce20
+        sin6 = cs4 * rce10 - sn4 * rce00
+        th6 = np.arctan2(sin6, cos6)
+        th2m = _wrap_near(th2[m])
+        th3m = _wrap_near(th3[m])
+        # Flipped wrist: (q4 + pi, -q5, q6 - pi), wrapped back to (-pi, pi].
+        th4f = th4 + np.pi - _TWO_PI * (th4 > 0.0)
+        th6f = th6 - np.pi + _TWO_PI * (th6 <= 0.0)
+        for b, (a4, a5, a6) in ((m, (th4, th5, th6)), (m + 4, (th4f, -th5, th6f))):
+            out[:, b, 0] = th1[m] if sgn[0] > 0 else -th1[m]
+            out[:, b, 1] = th2m if sgn[1] > 0 else -th2m
+            out[:, b, 2] = th3m if sgn[2] > 0 else -th3m
+            out[:, b, 3] = a4 if sgn[3] > 0 else -a4
+            out[:, b, 4] = a5 if sgn[4] > 0 else -a5
+            out[:, b, 5] = a6 if sgn[5] > 0 else -a6
         valid[:, m] = ok_arm[m]
         valid[:, m + 4] = ok_arm[m]
-    q = wrap_angle(theta * robot.opw_sign)
-    q[~valid] = np.nan
-    return q, valid
+    if not valid.all():
+        out[~valid] = np.nan
+    return out, valid
 
 
 def ik(
@@ -289,7 +355,7 @@ def ik(
     Returns
     -------
     q : ndarray, shape (..., 8, 6)
-        Joint angles [rad] in the controller convention, wrapped to (-pi, pi]; NaN
+        Joint angles [rad] in the controller convention, wrapped to [-pi, pi]; NaN
         where a branch does not exist. Joint limits are not applied.
     valid : ndarray of bool, shape (..., 8)
         True where the branch exists.
@@ -311,5 +377,5 @@ def ik(
 
         T_arr = T_arr @ invert_transforms(T_tool)
     batch = T_arr.shape[:-2]
-    q, valid = _ik_impl(robot, T_arr.reshape(-1, 4, 4))
+    q, valid = _ik_batched(robot, T_arr.reshape(-1, 4, 4))
     return q.reshape(*batch, N_BRANCHES, 6), valid.reshape(*batch, N_BRANCHES)

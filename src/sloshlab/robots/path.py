@@ -23,10 +23,10 @@ from numpy.typing import NDArray
 
 from sloshlab._validation import check_finite, check_joints, check_transforms
 from sloshlab.errors import IKError
-from sloshlab.robots.kinematics import N_BRANCHES, _ik_impl
+from sloshlab.robots.kinematics import _ik_batched
 from sloshlab.robots.model import RobotModel
 
-__all__ = ["JointPath", "select_branch", "solve_path", "unwrap_toward"]
+__all__ = ["JointPath", "select_branch", "solve_path", "solve_relative_tcp_path", "unwrap_toward"]
 
 #: Margin on joint limits [rad] (absorbs rounding of configurations placed on a limit).
 LIMIT_TOL = 1e-9
@@ -181,7 +181,7 @@ def solve_path(
     if t_arr.shape != (n,):
         msg = f"Expected {n} time stamps, got shape {t_arr.shape}"
         raise IKError(msg)
-    qb_all, vb_all = _ik_impl(robot, T)
+    qb_all, vb_all = _ik_batched(robot, T)
     qb_all = np.where(vb_all[..., None], qb_all, 0.0)
     q_out = np.empty((n, 6))
     branch = np.empty(n, dtype=np.int64)
@@ -226,3 +226,46 @@ def solve_path(
         branch[k] = b
         q_prev = q_new
     return JointPath(t=t_arr, q=q_out, branch=branch)
+
+
+def solve_relative_tcp_path(
+    robot: RobotModel,
+    relative_tcp: npt.ArrayLike,
+    q_start: npt.ArrayLike,
+    *,
+    tool: npt.ArrayLike | None = None,
+    t: npt.ArrayLike | None = None,
+    jump_speed_factor: float = 2.0,
+) -> JointPath:
+    """Solve a TCP path given relative to the start pose (the lab's EE-file convention).
+
+    The start TCP pose is ``fk(q_start, tool=tool)``; sample k is placed at
+    ``p = p0 + p_rel[k]`` (base-aligned axes) and ``R = R0 @ R_rel[k]`` (start TCP
+    frame), converted to flange poses and solved with :func:`solve_path` from
+    ``q_start``.
+
+    Parameters
+    ----------
+    robot : RobotModel
+    relative_tcp : array-like, shape (n_steps, 4, 4)
+        TCP poses relative to the start; the first one should be the identity.
+    q_start : array-like, shape (6,)
+        Start configuration [rad].
+    tool : array-like, shape (4, 4), optional
+        ``flange2tcp`` (default: no tool, the TCP is the flange).
+    t, jump_speed_factor
+        As in :func:`solve_path`.
+
+    Returns
+    -------
+    JointPath
+    """
+    from sloshlab.frames import compose_relative_poses, invert_transforms
+    from sloshlab.robots.kinematics import fk
+
+    rel = check_transforms(relative_tcp, name="relative TCP pose")
+    q0 = check_joints(q_start, name="start configuration")
+    tool_T = np.eye(4) if tool is None else np.asarray(tool, dtype=np.float64)
+    tcp = compose_relative_poses(rel, fk(robot, q0, tool=tool_T))
+    return solve_path(robot, tcp @ invert_transforms(tool_T), q0, t=t,
+                      jump_speed_factor=jump_speed_factor)

@@ -36,3 +36,39 @@ Models are documented right-hand sides in :mod:`sloshlab.sloshing.models` (one f
 per family) with state tables; equations follow the corrected forms of
 ``shared/reference/sloshing_models.md`` §2-5.
 """
+
+from sloshlab.sloshing.container import (
+    LAB_FILL_HEIGHT,
+    LAB_RADIUS,
+    Container,
+    ModeParameters,
+    bessel_roots,
+)
+from sloshlab.sloshing.identify import DecayFit, identify_decay
+from sloshlab.sloshing.motion import (
+    LAB_Q0_2024,
+    ContainerMotion,
+    motion_from_arrays,
+    motion_from_ee,
+    motion_from_ee_csv,
+)
+from sloshlab.sloshing.predict import MODEL_NAMES, SloshResult, predict, predict_batch
+
+__all__ = [
+    "LAB_FILL_HEIGHT",
+    "LAB_Q0_2024",
+    "LAB_RADIUS",
+    "MODEL_NAMES",
+    "Container",
+    "ContainerMotion",
+    "DecayFit",
+    "ModeParameters",
+    "SloshResult",
+    "bessel_roots",
+    "identify_decay",
+    "motion_from_arrays",
+    "motion_from_ee",
+    "motion_from_ee_csv",
+    "predict",
+    "predict_batch",
+]

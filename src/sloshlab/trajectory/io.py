@@ -157,8 +157,8 @@ def _check_time(path: Path, t: NDArray[np.float64], row_offset: int) -> None:
         k = int(bad[0]) + 1
         word = "duplicated" if dt[bad[0]] == 0 else "decreasing"
         msg = (
-            f"{path}: row {k + row_offset}: time {t[k]!r} s is {word} "
-            f"(previous row has {t[k - 1]!r} s); time stamps must strictly increase"
+            f"{path}: row {k + row_offset}: time {float(t[k])!r} s is {word} "
+            f"(previous row has {float(t[k - 1])!r} s); time stamps must strictly increase"
         )
         raise DataFileError(msg)
 
@@ -343,8 +343,6 @@ def absolute_tcp_poses(
     ndarray, shape (n_steps, 4, 4)
         TCP poses in the base frame: ``p = p0 + p_rel`` and ``R = R0 @ R_rel``.
     """
-    rel = np.asarray(relative, dtype=np.float64)
-    start = np.asarray(tcp2base_start, dtype=np.float64)
-    R = start[:3, :3] @ rel[..., :3, :3]
-    p = start[:3, 3] + rel[..., :3, 3]
-    return transform_from(R, p)
+    from sloshlab.frames import compose_relative_poses
+
+    return compose_relative_poses(relative, tcp2base_start)

@@ -1,0 +1,341 @@
+"""Validate sloshing models against a measured data set (orchestration).
+
+For every measured series in a data set that has a matching end-effector motion, predict
+every model (:mod:`sloshlab.sloshing`, imported lazily), align and score each prediction
+(:func:`~sloshlab.analysis.compare`), and collect the results for
+:func:`~sloshlab.analysis.report.write_report`.
+
+Data-set layout (the lab's MATRIX extract, ``shared/data/matrix``): measured files
+``measured/<campaign>/<name>_eta.csv`` and motions ``motions/<campaign>/ee/<name>.csv``
+(``;``-separated ``t,x,y,z,qx,qy,qz,qw``, pose relative to the start pose). Any folder
+that holds ``*_eta.csv`` files and ``ee/`` folders somewhere below it works.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sloshlab.analysis.compare import (
+    Comparison,
+    ModelComparison,
+    compare,
+    motion_family,
+)
+from sloshlab.analysis.series import Series, read_series_csv
+from sloshlab.errors import ConfigError, DataFileError, SloshlabError
+
+__all__ = [
+    "MotionPair",
+    "ValidationResult",
+    "find_pairs",
+    "motion_span_from_ee_csv",
+    "validate",
+]
+
+#: Start joints of the 2024 campaign [rad] (antisloshing.md §2.3).
+LAB_Q0_2024 = (0.0, -0.1, -1.9, 0.0, -1.8, 3.14)
+
+
+@dataclass(frozen=True, slots=True)
+class MotionPair:
+    """A measured series and the motion that produced it."""
+
+    name: str
+    measured: Path
+    ee: Path
+
+
+@dataclass(frozen=True, slots=True)
+class ValidationResult:
+    """Everything ``validate`` produced.
+
+    Attributes
+    ----------
+    comparisons : tuple of Comparison
+        One per motion that had at least one successful model.
+    failures : tuple of (str, str, str)
+        ``(motion, model, reason)`` for every pair that could not be predicted or
+        scored (``model`` is ``"*"`` when the whole motion failed).
+    models : tuple of str
+        Models that were run.
+    timings : dict
+        Seconds spent predicting and comparing.
+    """
+
+    comparisons: tuple[Comparison, ...]
+    failures: tuple[tuple[str, str, str], ...]
+    models: tuple[str, ...]
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+def find_pairs(
+    dataset: str | Path, *, patterns: Sequence[str] = ()
+) -> list[MotionPair]:
+    """Measured ``*_eta.csv`` files paired with ``ee/<name>.csv`` motions by basename.
+
+    Parameters
+    ----------
+    dataset : str or Path
+        Data-set folder.
+    patterns : sequence of str, optional
+        Shell patterns on the motion name (``"TRD_*"``); default all.
+
+    Returns
+    -------
+    list of MotionPair
+        Sorted by name. Measured files without a motion are left out (see
+        :func:`validate`, which reports them).
+
+    Raises
+    ------
+    DataFileError
+        If the folder does not exist or holds no measured series.
+    """
+    root = Path(dataset)
+    if not root.is_dir():
+        msg = f"data set folder {root} does not exist"
+        raise DataFileError(msg)
+    measured = sorted(root.rglob("*_eta.csv"))
+    if not measured:
+        msg = f"{root}: no measured series (*_eta.csv) found below it"
+        raise DataFileError(msg)
+    ee = {p.stem: p for p in sorted(root.rglob("*.csv")) if p.parent.name == "ee"}
+    pairs = []
+    for m in measured:
+        name = m.stem.removesuffix("_eta")
+        if patterns and not any(fnmatch.fnmatchcase(name, pat) for pat in patterns):
+            continue
+        if name in ee:
+            pairs.append(MotionPair(name, m, ee[name]))
+    return pairs
+
+
+def motion_span_from_ee_csv(path: str | Path) -> tuple[float, float]:
+    """Start and end of the motion in an EE CSV [s]: the rest rows around it.
+
+    The start is the last sample equal to the first pose, the end the first sample
+    equal to the last pose (to 1e-12 m and in the quaternion).
+
+    Raises
+    ------
+    DataFileError
+        Unreadable file, fewer than 8 columns, or no motion at all.
+    """
+    path = Path(path)
+    try:
+        data = np.loadtxt(path, delimiter=";", ndmin=2)
+    except (OSError, ValueError) as err:
+        msg = f"cannot read the EE motion {path}: {err}"
+        raise DataFileError(msg) from err
+    if data.shape[1] < 8 or data.shape[0] < 2:
+        msg = f"{path}: expected ';'-separated t,x,y,z,qx,qy,qz,qw, got {data.shape}"
+        raise DataFileError(msg)
+    pose = data[:, 1:8]
+    moved = np.abs(pose - pose[0]).max(axis=1) > 1e-12
+    if not moved.any():
+        msg = f"{path}: the pose never changes; there is no motion to compare"
+        raise DataFileError(msg)
+    first = int(np.argmax(moved))
+    settled = np.abs(pose - pose[-1]).max(axis=1) > 1e-12
+    last = data.shape[0] - 1 - int(np.argmax(settled[::-1]))
+    return float(data[max(first - 1, 0), 0]), float(
+        data[min(last + 1, data.shape[0] - 1), 0]
+    )
+
+
+def _progress(total: int, enabled: bool) -> Any:
+    if not enabled:
+        return None
+    from sloshlab._optional import require
+
+    tqdm = require("tqdm", extra="progress", purpose="sloshlab validate's progress bar")
+    return tqdm.tqdm(total=total, unit="model", desc="validate", leave=False)
+
+
+def validate(
+    dataset: str | Path,
+    *,
+    models: Sequence[str] | None = None,
+    patterns: Sequence[str] = (),
+    radius: float = 0.049,
+    fill_height: float = 0.08,
+    q0: Sequence[float] = LAB_Q0_2024,
+    tool_offset: float = 0.08,
+    method: str = "xcorr",
+    align_on: str | None = None,
+    fps: float | None = None,
+    residual_factor: float = 1.0,
+    window_factor: float = 1.5,
+    progress: bool = True,
+    on_pair: Callable[[str, str], None] | None = None,
+) -> ValidationResult:
+    """Predict every model for every measured motion, align and score.
+
+    Parameters
+    ----------
+    dataset : str or Path
+        Data-set folder (see the module docstring).
+    models : sequence of str or None, optional
+        Model names; default every name in ``sloshlab.sloshing.MODEL_NAMES``.
+    patterns : sequence of str, optional
+        Shell patterns selecting motions by name.
+    radius, fill_height : float, optional
+        Container radius and static fill height [m] (lab: 0.049, 0.08).
+    q0 : sequence of float, optional
+        Start joints of the motions [rad].
+    tool_offset : float, optional
+        TCP offset along the flange z [m].
+    method, align_on : optional
+        Alignment (see :func:`~sloshlab.analysis.compare`).
+    fps : float or None, optional
+        Camera frame rate [Hz] (default: the files' 60 fps clock).
+    residual_factor : float, optional
+        The model is simulated up to ``motion end + residual_factor * Te`` (lab: 2 Te
+        from the motion start).
+    window_factor : float, optional
+        Scored window length from the motion start, in units of Te (lab: 1.5).
+    progress : bool, optional
+        Show a tqdm progress bar (the ``progress`` extra).
+    on_pair : callable or None, optional
+        Called with ``(motion, model)`` after each pair (for callers' own progress).
+
+    Returns
+    -------
+    ValidationResult
+
+    Raises
+    ------
+    DataFileError
+        No data set or no pairs.
+    ConfigError
+        Unknown model names or bad factors.
+    """
+    import sloshlab.sloshing as sloshing
+
+    if not (residual_factor >= 0 and window_factor > 0):
+        msg = (
+            "residual_factor must be >= 0 and window_factor > 0, got "
+            f"{residual_factor}, {window_factor}"
+        )
+        raise ConfigError(msg)
+    names = tuple(models) if models else tuple(sloshing.MODEL_NAMES)
+    unknown = [m for m in names if m not in sloshing.MODEL_NAMES]
+    if unknown:
+        msg = f"unknown model(s) {unknown}; known: {', '.join(sloshing.MODEL_NAMES)}"
+        raise ConfigError(msg)
+    pairs = find_pairs(dataset, patterns=patterns)
+    if not pairs:
+        msg = f"{dataset}: no measured series with a matching ee/<name>.csv motion"
+        if patterns:
+            msg += f" for patterns {list(patterns)}"
+        raise DataFileError(msg)
+    container = sloshing.Container(radius=radius, fill_height=fill_height)
+    bar = _progress(len(pairs) * len(names), progress)
+    comparisons: list[Comparison] = []
+    failures: list[tuple[str, str, str]] = []
+    timings = {"predict_s": 0.0, "compare_s": 0.0}
+    try:
+        for pair in pairs:
+            if bar is not None:
+                bar.set_postfix_str(pair.name)
+            try:
+                measured = read_series_csv(pair.measured, fps=fps, name="measured")
+                start, end = motion_span_from_ee_csv(pair.ee)
+                motion = sloshing.motion_from_ee_csv(
+                    pair.ee, robot="smartsix", q0=q0, tool_offset=tool_offset
+                )
+                te = end - start
+                motion = motion.extended(
+                    end + residual_factor * te - float(motion.t[0])
+                )
+            except SloshlabError as err:
+                failures.append((pair.name, "*", str(err)))
+                if bar is not None:
+                    bar.update(len(names))
+                continue
+            series: list[Series] = []
+            for model in names:
+                t0 = time.perf_counter()
+                try:
+                    res = sloshing.predict(motion, container, model)
+                    eta = np.asarray(res.eta, dtype=np.float64)
+                    if not np.isfinite(eta).all():
+                        i = int(np.flatnonzero(~np.isfinite(eta))[0])
+                        msg = f"prediction is not finite at t = {res.t[i]:.3f} s"
+                        raise SloshlabError(msg)
+                    series.append(Series(res.t, eta, model, f"{pair.ee}"))
+                except SloshlabError as err:
+                    failures.append((pair.name, model, str(err)))
+                timings["predict_s"] += time.perf_counter() - t0
+                if bar is not None:
+                    bar.update(1)
+                if on_pair is not None:
+                    on_pair(pair.name, model)
+            if not series:
+                continue
+            t0 = time.perf_counter()
+            window = (start, min(start + window_factor * te, float(series[0].t[-1])))
+            opts: dict[str, Any] = {
+                "window": window,
+                "motion": (start, end),
+                "name": pair.name,
+            }
+            ref_shift = None
+            if align_on is not None:
+                ref = [s for s in series if s.name == align_on]
+                try:
+                    if not ref:
+                        msg = "its prediction failed"
+                        raise SloshlabError(msg)
+                    ref_cmp = compare(measured, ref, method=method, **opts)
+                    ref_shift = ref_cmp.results[0].alignment.shift
+                except SloshlabError as err:
+                    failures.append(
+                        (
+                            pair.name,
+                            align_on,
+                            f"alignment reference failed ({err}); each model aligned "
+                            "on its own",
+                        )
+                    )
+            results: list[ModelComparison] = []
+            meas_used = measured
+            for (
+                s
+            ) in series:  # one model at a time, so one bad model cannot sink the rest
+                try:
+                    if ref_shift is None:
+                        c = compare(measured, [s], method=method, **opts)
+                    else:
+                        c = compare(
+                            measured, [s], method="manual", shift=ref_shift, **opts
+                        )
+                except SloshlabError as err:
+                    failures.append((pair.name, s.name, str(err)))
+                    continue
+                meas_used = c.measured
+                results.extend(c.results)
+            if results:
+                label = method if ref_shift is None else f"{method} on {align_on}"
+                comparisons.append(
+                    Comparison(
+                        meas_used,
+                        tuple(results),
+                        pair.name,
+                        motion_family(pair.name),
+                        label,
+                        (start, end),
+                    )
+                )
+            timings["compare_s"] += time.perf_counter() - t0
+    finally:
+        if bar is not None:
+            bar.close()
+    return ValidationResult(tuple(comparisons), tuple(failures), names, timings)

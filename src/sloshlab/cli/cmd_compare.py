@@ -1,0 +1,178 @@
+"""``sloshlab compare``: align and score model predictions against a measurement."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+__all__ = ["register"]
+
+_DESCRIPTION = """\
+Align each predicted sloshing height with a measured one, compute the thesis errors
+(E%% eq. 4.9, E_mm eq. 4.10), RMSE, residual-phase errors and the lab's sigma_R, and
+write a report folder: summary.csv (model,shift_s,E_pct,E_mm,rmse_mm), metrics.csv
+(every metric and the alignment confidence), figures/*.png (SMD and pendulum panels),
+report.md and report.html.
+
+Inputs are CSV files with a header. The measured file may be a lab file
+(frame,t_stored_s,t_frame_over_60_s,eta_mm); predicted files have a time column (t_s)
+and a height column whose name gives the unit (eta_m or eta_mm). The model name is the
+file stem (NL1.csv -> NL1). Missing values in the measurement are interpolated and
+reported (see --max-gap).
+
+Alignment (--method): xcorr (default) resamples the model onto the camera clock,
+maximises the cross-correlation and refines the shift by least squares; peak is the
+thesis' peak alignment (with --delta-frames, the lab's manual offset); manual uses
+--shift. A shift s means camera time = model time + s.
+
+Example:
+  sloshlab compare --measured RD_2D_eta.csv --predicted NL1.csv P2.csv -o report/
+"""
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add the ``compare`` subcommand."""
+    p = subparsers.add_parser(
+        "compare",
+        help="align and score predicted sloshing heights against a measured one",
+        description=_DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "--measured",
+        required=True,
+        type=Path,
+        metavar="CSV",
+        help="measured sloshing height (CSV with header)",
+    )
+    p.add_argument(
+        "--predicted",
+        required=True,
+        nargs="+",
+        type=Path,
+        metavar="CSV",
+        help="one CSV per model; the file stem is the model name",
+    )
+    p.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        type=Path,
+        metavar="DIR",
+        help="report folder (created)",
+    )
+    p.add_argument(
+        "--method",
+        choices=("xcorr", "peak", "manual"),
+        default="xcorr",
+        help="alignment method (default xcorr)",
+    )
+    p.add_argument(
+        "--shift",
+        type=float,
+        metavar="S",
+        help="manual shift [s] (camera time = model time + S); implies --method manual",
+    )
+    p.add_argument(
+        "--delta-frames",
+        type=int,
+        default=0,
+        metavar="N",
+        help="manual frame offset added to the peak alignment (lab's delta)",
+    )
+    p.add_argument(
+        "--align-on",
+        metavar="MODEL",
+        help="align this model only and use its shift for all (thesis practice)",
+    )
+    p.add_argument(
+        "--fps",
+        type=float,
+        metavar="HZ",
+        help="camera frame rate for files with a frame column (default 60)",
+    )
+    p.add_argument(
+        "--motion",
+        type=float,
+        nargs=2,
+        metavar=("START", "END"),
+        help="motion start and end, model time [s]: enables residual metrics, sigma_R",
+    )
+    p.add_argument(
+        "--window",
+        type=float,
+        nargs=2,
+        metavar=("START", "END"),
+        help="scored interval in model time [s] (default: the whole model)",
+    )
+    p.add_argument(
+        "--signed", action="store_true", help="compare signed heights instead of |eta|"
+    )
+    p.add_argument(
+        "--max-gap",
+        type=float,
+        default=0.25,
+        metavar="S",
+        help="longest measured hole that may be interpolated [s] (default 0.25)",
+    )
+    p.add_argument(
+        "--no-repair",
+        action="store_true",
+        help="refuse measurements with missing values instead of interpolating",
+    )
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from sloshlab.analysis import read_series_csv
+    from sloshlab.analysis.compare import compare
+    from sloshlab.analysis.report import write_report
+    from sloshlab.errors import ConfigError
+
+    method = "manual" if args.shift is not None else args.method
+    if method == "manual" and args.shift is None:
+        msg = "--method manual needs --shift S"
+        raise ConfigError(msg)
+    measured = read_series_csv(
+        args.measured,
+        fps=args.fps,
+        name="measured",
+        repair=not args.no_repair,
+        max_gap=args.max_gap,
+    )
+    if measured.repair is not None:
+        print(f"note: {args.measured}: {measured.repair.describe()}", file=sys.stderr)
+    models = [
+        read_series_csv(p, repair=not args.no_repair, max_gap=args.max_gap)
+        for p in args.predicted
+    ]
+    comp = compare(
+        measured,
+        models,
+        method=method,
+        align_on=args.align_on,
+        shift=args.shift,
+        delta_frames=args.delta_frames,
+        window=tuple(args.window) if args.window else None,
+        motion=tuple(args.motion) if args.motion else None,
+        magnitude=not args.signed,
+        name=args.measured.stem.removesuffix("_eta"),
+    )
+    notes = [
+        f"measured: {args.measured}",
+        f"predicted: {', '.join(str(p) for p in args.predicted)}",
+        f"alignment: {method}"
+        + (f" on {args.align_on}" if args.align_on else " per model"),
+        "heights compared as " + ("signed η" if args.signed else "|η|"),
+    ]
+    files = write_report([comp], args.output, notes=notes, figures=not args.no_figures)
+    for r in comp.results:
+        print(
+            f"{r.model.name}: {r.alignment.describe()}; "
+            f"E% = {r.scores.peak_error_pct:.2f}, "
+            f"E_mm = {r.scores.mae * 1e3:.2f}, RMSE = {r.scores.rmse * 1e3:.2f} mm"
+        )
+    print(f"report: {files.html}")
+    return 0

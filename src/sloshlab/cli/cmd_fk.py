@@ -1,0 +1,68 @@
+"""``sloshlab fk``: forward kinematics of a configuration or a joint CSV."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from sloshlab.cli._common import add_robot_argument, parse_vector
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add the ``fk`` subcommand."""
+    p = sub.add_parser(
+        "fk",
+        help="forward kinematics of a configuration or a joint trajectory",
+        description=(
+            "Print the flange (or TCP, with --tool) pose of one configuration, or convert a "
+            "joint CSV (t,q1..q6 or q1..q6) into an EE CSV t,x,y,z,qx,qy,qz,qw, absolute in "
+            "the base frame or, with --relative, relative to the first sample as the lab's "
+            "files are."
+        ),
+    )
+    add_robot_argument(p)
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--q", help="one configuration, 6 comma-separated joint angles [rad]")
+    src.add_argument("--joints", metavar="CSV", help="joint trajectory CSV [rad]")
+    p.add_argument("--deg", action="store_true", help="--q is in degrees")
+    p.add_argument("--tool", default="0,0,0", help="TCP offset in the flange frame x,y,z [m]")
+    p.add_argument("--relative", action="store_true",
+                   help="with --joints: write poses relative to the first one (lab convention)")
+    p.add_argument("-o", "--output", help="with --joints: EE CSV to write")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from sloshlab.errors import ConfigError
+    from sloshlab.frames import pose_vectors_from_transforms, transform_from
+    from sloshlab.robots import Tool, get_robot
+    from sloshlab.trajectory.io import read_joint_csv, write_ee_csv
+
+    robot = get_robot(args.robot)
+    tool = Tool.from_offset(parse_vector(args.tool, 3, name="--tool"))
+    if args.q is not None:
+        q = np.array(parse_vector(args.q, 6, name="--q", scale=math.pi / 180 if args.deg else 1.0))
+        T = robot.fk(q, tool=tool)
+        pose = pose_vectors_from_transforms(T)
+        from scipy.spatial.transform import Rotation
+
+        rpy = Rotation.from_matrix(T[:3, :3]).as_euler("xyz", degrees=True)
+        np.set_printoptions(precision=6, suppress=True)
+        print(f"position [m]:            {pose[:3]}")
+        print(f"quaternion (x, y, z, w): {pose[3:]}")
+        print(f"roll, pitch, yaw [deg]:  {rpy}")
+        print(f"transform:\n{T}")
+        return 0
+    if not args.output:
+        msg = "--joints needs -o/--output for the EE CSV"
+        raise ConfigError(msg)
+    traj = read_joint_csv(args.joints)
+    T = robot.fk(traj.q, tool=tool)
+    if args.relative:
+        R0 = T[0, :3, :3]
+        T = transform_from(R0.T @ T[:, :3, :3], T[:, :3, 3] - T[0, :3, 3])
+    out = write_ee_csv(args.output, traj.t, pose_vectors_from_transforms(T))
+    print(f"{len(traj.t)} poses written to {out}")
+    return 0

@@ -1,0 +1,207 @@
+"""A simulated C4G driver: the thesis Driver's duties without the proprietary link.
+
+The real driver (thesis §3.2.3) takes a configuration on
+``/comau_smart_six/joint_command`` and moves the arm there "as fast as possible"; it
+manages alarms, filters step changes, and blocks and switches the robot off when a
+500 Hz deadline is missed. :class:`SimulatedDriver` reproduces those duties on a
+kinematic arm, one :meth:`step` per 2 ms cycle:
+
+* **limit alarms** -- a command outside the joint limits, or one that would need more
+  than ``v_max`` from the current position, raises an alarm; the driver latches a
+  fault and brakes to rest (commands are then ignored until :meth:`reset`);
+* **step filtering** -- the arm follows the command through a rate limiter bounded by
+  ``v_max`` and the braking distance under ``a_max`` (no overshoot, no step);
+* **deadline monitoring** -- while the arm moves, a gap between commands longer than
+  ``deadline`` raises a "deadline missed" alarm and the arm brakes to rest.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
+
+from sloshlab.errors import ConfigError
+from sloshlab.robots.model import RobotModel
+
+__all__ = ["DriverConfig", "SimulatedDriver"]
+
+
+@dataclass(frozen=True, slots=True)
+class DriverConfig:
+    """Settings of :class:`SimulatedDriver` (SI units).
+
+    Attributes
+    ----------
+    dt : float
+        Cycle time [s] (0.002).
+    deadline : float
+        Longest allowed gap between commands while moving [s]. The RTAI driver uses one
+        cycle; the default 50 ms suits a non-real-time publisher.
+    max_command_speed : float
+        A command further than ``max_command_speed * v_max * gap`` from the last one is
+        a jump alarm (default 1.0: faster than the joint can go).
+    acceleration : array-like or None
+        Acceleration bound of the step filter [rad/s^2] (default: the robot's limits,
+        else ``v_max / 0.2 s``).
+    moving_tolerance : float
+        |q_cmd - q| [rad] below which the arm counts as at rest.
+    """
+
+    dt: float = 0.002
+    deadline: float = 0.05
+    max_command_speed: float = 1.0
+    acceleration: npt.ArrayLike | None = None
+    moving_tolerance: float = 1e-6
+
+    def __post_init__(self) -> None:
+        for name in ("dt", "deadline", "max_command_speed", "moving_tolerance"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                msg = f"driver {name} must be > 0, got {v!r}"
+                raise ConfigError(msg)
+
+
+@dataclass(slots=True)
+class _Alarm:
+    time: float
+    text: str
+
+
+@dataclass(slots=True)
+class SimulatedDriver:
+    """Kinematic Smart SiX behind a driver (see the module docstring).
+
+    Parameters
+    ----------
+    robot : RobotModel
+    q0 : array-like, shape (6,)
+        Initial configuration [rad].
+    config : DriverConfig, optional
+    """
+
+    robot: RobotModel
+    q0: npt.ArrayLike
+    config: DriverConfig = field(default_factory=DriverConfig)
+    q: NDArray[np.float64] = field(init=False)
+    v: NDArray[np.float64] = field(init=False)
+    target: NDArray[np.float64] = field(init=False)
+    target_velocity: NDArray[np.float64] = field(init=False)
+    time: float = field(init=False, default=0.0)
+    fault: str = field(init=False, default="")
+    alarms: list[_Alarm] = field(init=False, default_factory=list)
+    n_commands: int = field(init=False, default=0)
+    _last_cmd_time: float | None = field(init=False, default=None)
+    _acc: NDArray[np.float64] = field(init=False)
+
+    def __post_init__(self) -> None:
+        q0 = np.asarray(self.q0, dtype=np.float64)
+        if q0.shape != (6,) or not np.isfinite(q0).all():
+            msg = f"initial configuration must be 6 finite angles, got {self.q0!r}"
+            raise ConfigError(msg)
+        if not self.robot.within_limits(q0):
+            msg = f"initial configuration {np.degrees(q0).round(2).tolist()} deg is outside the joint limits"
+            raise ConfigError(msg)
+        self.q = q0.copy()
+        self.v = np.zeros(6)
+        self.target = q0.copy()
+        self.target_velocity = np.zeros(6)
+        acc = self.config.acceleration
+        if acc is None:
+            acc = self.robot.acceleration_limits
+        if acc is None:
+            acc = self.robot.velocity_limits / 0.2
+        self._acc = np.broadcast_to(np.asarray(acc, dtype=np.float64), (6,)).copy()
+
+    # -------------------------------------------------------------- commands
+    def _alarm(self, text: str) -> None:
+        self.alarms.append(_Alarm(self.time, text))
+        if not self.fault:
+            self.fault = text
+        self.target = self.q.copy()  # brake to rest where we are
+        self.target_velocity = np.zeros(6)
+
+    def command(self, q_cmd: npt.ArrayLike) -> bool:
+        """Accept one commanded configuration [rad]; return False if it was refused."""
+        q = np.asarray(q_cmd, dtype=np.float64)
+        if self.fault:
+            return False
+        if q.shape != (6,) or not np.isfinite(q).all():
+            self._alarm(f"malformed command {q_cmd!r}: expected 6 finite joint values")
+            return False
+        lo, hi = self.robot.joint_limits[:, 0], self.robot.joint_limits[:, 1]
+        bad = np.flatnonzero((q < lo) | (q > hi))
+        if bad.size:
+            j = int(bad[0])
+            self._alarm(f"limit alarm: joint {j + 1} command {np.degrees(q[j]):.2f} deg outside "
+                        f"[{np.degrees(lo[j]):.0f}, {np.degrees(hi[j]):.0f}] deg")
+            return False
+        gap = self.config.dt if self._last_cmd_time is None else max(self.config.dt, self.time - self._last_cmd_time)
+        ref = self.target if self._last_cmd_time is not None else self.q
+        speed = np.abs(q - ref) / gap
+        allowed = self.config.max_command_speed * self.robot.velocity_limits
+        over = np.flatnonzero(speed > allowed)
+        if over.size:
+            j = int(over[np.argmax(speed[over] / allowed[over])])
+            self._alarm(f"step alarm: joint {j + 1} command jumps {np.degrees(abs(q[j] - ref[j])):.3f} deg "
+                        f"in {gap * 1e3:.1f} ms ({speed[j]:.2f} rad/s > {allowed[j]:.2f} rad/s)")
+            return False
+        self.target_velocity = (q - ref) / gap if self._last_cmd_time is not None else np.zeros(6)
+        self.target = q.copy()
+        self._last_cmd_time = self.time
+        self.n_commands += 1
+        return True
+
+    def reset(self) -> None:
+        """Clear a latched fault (the arm must be at rest)."""
+        if np.abs(self.v).max() > 1e-9:
+            return
+        self.fault = ""
+        self.target = self.q.copy()
+        self._last_cmd_time = None
+
+    @property
+    def moving(self) -> bool:
+        """True while the arm moves or has not reached its target."""
+        return bool(np.abs(self.v).max() > 1e-9 or
+                    np.abs(self.target - self.q).max() > self.config.moving_tolerance)
+
+    # -------------------------------------------------------------- cycle
+    def step(self) -> NDArray[np.float64]:
+        """Advance one cycle; return the new joint positions [rad]."""
+        dt = self.config.dt
+        self.time += dt
+        if (not self.fault and self._last_cmd_time is not None and self.moving
+                and self.time - self._last_cmd_time > self.config.deadline + 1e-12):
+            self._alarm(f"deadline missed: no command for {(self.time - self._last_cmd_time) * 1e3:.1f} ms "
+                        f"while moving (deadline {self.config.deadline * 1e3:.1f} ms); robot stopped")
+        if self.fault:
+            # brake: decelerate each joint at its bound until at rest
+            dv = np.clip(-self.v, -self._acc * dt, self._acc * dt)
+            v_new = self.v + dv
+            self.q = self.q + 0.5 * (self.v + v_new) * dt
+            self.v = v_new
+            self.q = np.clip(self.q, self.robot.joint_limits[:, 0], self.robot.joint_limits[:, 1])
+            self.target = self.q.copy()
+            return self.q.copy()
+        err = self.target - self.q
+        vmax = self.robot.velocity_limits
+        # feed-forward of the command's own speed, plus a correction no faster than the
+        # speed from which the error can still be closed under a_max (no overshoot)
+        v_fb = np.sign(err) * np.minimum(np.abs(err) / dt, np.sqrt(2.0 * self._acc * np.abs(err)))
+        # the command's feed-forward only while it is still ahead
+        v_ff = np.where(self.target_velocity * err > 0, self.target_velocity, 0.0)
+        v_des = np.clip(v_ff + v_fb, -vmax, vmax)
+        v_des = np.where(np.abs(v_des * dt) > np.abs(err), err / dt, v_des)
+        v_new = self.v + np.clip(v_des - self.v, -self._acc * dt, self._acc * dt)
+        step = v_new * dt
+        # never pass the target within a cycle
+        step = np.where(np.abs(step) > np.abs(err), err, step)
+        self.q = self.q + step
+        self.v = step / dt
+        if np.abs(self.target - self.q).max() <= self.config.moving_tolerance:
+            self.target_velocity = np.zeros(6)
+        return self.q.copy()

@@ -1,0 +1,306 @@
+"""ROS 1 transport (Debian's rospy): driver-topic endpoints and a master monitor.
+
+Every endpoint wraps a real rospy publisher or subscriber. Radians are used on the
+wire unless ``degrees=True`` (the lab's old driver took degrees); the conversion
+happens here, at the edge. Subscribers use ``tcp_nodelay``; publishers reuse one
+message object and keep a queue of 100, as measured in
+``docs/notes/issue-7.md`` (500 Hz, no message lost).
+
+Call :func:`init_node` once per process before creating endpoints.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sloshlab.errors import RosError
+from sloshlab.execution.core import JointState
+from sloshlab.execution.ros1_msgs import import_rospy
+
+__all__ = [
+    "CommandArrayPublisher",
+    "CommandArraySubscriber",
+    "JointStatePublisher",
+    "JointStateSubscriber",
+    "MasterMonitor",
+    "check_master",
+    "init_node",
+    "master_uri",
+]
+
+_DEG = math.pi / 180.0
+
+
+def master_uri() -> str:
+    """The ROS master URI this process uses (``ROS_MASTER_URI``)."""
+    import os
+
+    return os.environ.get("ROS_MASTER_URI", "http://localhost:11311")
+
+
+def check_master(timeout: float = 1.0) -> None:
+    """Raise :class:`RosError` unless the ROS master answers within ``timeout`` [s]."""
+    import socket
+    import xmlrpc.client
+
+    uri = master_uri()
+    old = socket.getdefaulttimeout()
+    socket.setdefaulttimeout(timeout)
+    try:
+        code, _, _ = xmlrpc.client.ServerProxy(uri).getPid("/sloshlab_probe")
+    except (OSError, xmlrpc.client.Error) as err:
+        msg = (f"no ROS master at {uri} ({err}); start one with 'roscore' "
+               f"(tests: scripts/services.sh) or set ROS_MASTER_URI")
+        raise RosError(msg) from err
+    finally:
+        socket.setdefaulttimeout(old)
+    if code != 1:
+        msg = f"the ROS master at {uri} answered getPid with code {code}"
+        raise RosError(msg)
+
+
+def init_node(name: str = "sloshlab", *, anonymous: bool = True, timeout: float = 2.0) -> str:
+    """Start this process' rospy node (once); return its full name.
+
+    Raises
+    ------
+    RosError
+        When no master answers at ``ROS_MASTER_URI`` within ``timeout`` [s].
+    """
+    rospy = import_rospy()
+    if rospy.core.is_initialized():
+        return str(rospy.get_name())
+    check_master(timeout)
+    rospy.init_node(name, anonymous=anonymous, disable_signals=True)
+    return str(rospy.get_name())
+
+
+class MasterMonitor:
+    """Background thread that polls the ROS master; :meth:`problem` is a health check.
+
+    Pass ``monitor.problem`` as ``health`` to :class:`~sloshlab.execution.streamer.Streamer`:
+    a lost master aborts the stream (which brings the robot to rest).
+    """
+
+    def __init__(self, period: float = 0.2, timeout: float = 0.5) -> None:
+        self._problem: str | None = None
+        self._stop = threading.Event()
+        self._period = period
+        self._timeout = timeout
+        self._thread = threading.Thread(target=self._loop, name="sloshlab-master-monitor", daemon=True)
+        self._thread.start()
+
+    def _loop(self) -> None:
+        while not self._stop.wait(self._period):
+            try:
+                check_master(self._timeout)
+            except RosError as err:
+                self._problem = f"ROS master lost: {err}"
+
+    def problem(self) -> str | None:
+        """None while the master answers, else the reason."""
+        return self._problem
+
+    def close(self) -> None:
+        """Stop the thread."""
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+
+
+def _wait_connections(pub: Any, n: int, timeout: float, topic: str) -> None:
+    end = time.monotonic() + timeout
+    while pub.get_num_connections() < n:
+        if time.monotonic() > end:
+            msg = f"no subscriber connected to {topic} within {timeout:g} s (is the driver running?)"
+            raise RosError(msg)
+        time.sleep(0.01)
+
+
+class JointStatePublisher:
+    """Publish sensor_msgs/JointState; a :class:`~sloshlab.execution.core.JointCommandSink`.
+
+    Parameters
+    ----------
+    topic : str
+        E.g. ``/comau_smart_six/joint_command``.
+    joint_names : sequence of str
+    degrees : bool, optional
+        Send degrees instead of radians (the lab's old driver).
+    queue_size : int, optional
+    latch : bool, optional
+    """
+
+    def __init__(self, topic: str, joint_names: Sequence[str], *, degrees: bool = False,
+                 queue_size: int = 100, latch: bool = False) -> None:
+        rospy = import_rospy()
+        from sensor_msgs.msg import JointState as RosJointState
+
+        self._rospy = rospy
+        self.topic = topic
+        self.joint_names = list(joint_names)
+        self.scale = 1.0 / _DEG if degrees else 1.0
+        self._pub = rospy.Publisher(topic, RosJointState, queue_size=queue_size, latch=latch)
+        self._msg = RosJointState()
+        self._msg.name = self.joint_names
+
+    def wait_for_subscribers(self, n: int = 1, timeout: float = 5.0) -> None:
+        """Block until ``n`` subscribers are connected (raise RosError after ``timeout``)."""
+        _wait_connections(self._pub, n, timeout, self.topic)
+
+    def send(self, q: NDArray[np.float64], stamp: float,
+             velocity: NDArray[np.float64] | None = None) -> None:
+        """Publish position ``q`` [rad] (header stamp: now)."""
+        m = self._msg
+        m.header.stamp = self._rospy.Time.now()
+        m.position = [float(x) * self.scale for x in q]
+        m.velocity = [] if velocity is None else [float(x) * self.scale for x in velocity]
+        m.effort = []
+        self._pub.publish(m)
+
+    def publish(self, state: JointState) -> None:
+        """Publish a full joint state (simulators: ``/joint_states``)."""
+        m = self._msg
+        m.header.stamp = self._rospy.Time.from_sec(state.stamp) if state.stamp > 0 else self._rospy.Time.now()
+        m.name = list(state.name) or self.joint_names
+        m.position = [float(x) * self.scale for x in state.position]
+        m.velocity = [float(x) * self.scale for x in state.velocity]
+        m.effort = [float(x) for x in state.effort]
+        self._pub.publish(m)
+        m.name = self.joint_names
+
+    def close(self) -> None:
+        """Unregister the publisher."""
+        self._pub.unregister()
+
+
+class JointStateSubscriber:
+    """Subscribe to sensor_msgs/JointState; a :class:`~sloshlab.execution.core.JointStateSource`.
+
+    Parameters
+    ----------
+    topic : str
+    callback : callable, optional
+        ``callback(state: JointState)`` in rospy's thread for every message.
+    degrees : bool, optional
+        The topic carries degrees (converted to radians here).
+    """
+
+    def __init__(self, topic: str, *, callback: Callable[[JointState], None] | None = None,
+                 degrees: bool = False) -> None:
+        rospy = import_rospy()
+        from sensor_msgs.msg import JointState as RosJointState
+
+        self.topic = topic
+        self.scale = _DEG if degrees else 1.0
+        self._callback = callback
+        self._latest: JointState | None = None
+        self._cond = threading.Condition()
+        self.count = 0
+        self._sub = rospy.Subscriber(topic, RosJointState, self._on_msg, tcp_nodelay=True,
+                                     queue_size=100)
+
+    def _on_msg(self, m: Any) -> None:
+        st = JointState(
+            stamp=m.header.stamp.to_sec(),
+            name=tuple(m.name),
+            position=np.array(m.position, dtype=np.float64) * self.scale,
+            velocity=np.array(m.velocity, dtype=np.float64) * self.scale,
+            effort=np.array(m.effort, dtype=np.float64),
+            received=time.monotonic(),
+            seq=int(m.header.seq),
+        )
+        with self._cond:
+            self._latest = st
+            self.count += 1
+            self._cond.notify_all()
+        if self._callback is not None:
+            self._callback(st)
+
+    def latest(self) -> JointState | None:
+        """The newest state, or None."""
+        return self._latest
+
+    def wait_for_state(self, timeout: float) -> JointState:
+        """Block until a state arrives (RosError after ``timeout`` [s])."""
+        with self._cond:
+            ok = self._cond.wait_for(lambda: self._latest is not None, timeout)
+        if not ok or self._latest is None:
+            msg = f"no sensor_msgs/JointState on {self.topic} within {timeout:g} s (is the publisher running?)"
+            raise RosError(msg)
+        return self._latest
+
+    def close(self) -> None:
+        """Unregister the subscriber."""
+        self._sub.unregister()
+
+
+class CommandArrayPublisher:
+    """Publish std_msgs/Float64MultiArray to ``<controller>/commands``; a JointCommandSink."""
+
+    def __init__(self, topic: str, *, queue_size: int = 100) -> None:
+        rospy = import_rospy()
+        from std_msgs.msg import Float64MultiArray
+
+        self.topic = topic
+        self._pub = rospy.Publisher(topic, Float64MultiArray, queue_size=queue_size)
+        self._msg = Float64MultiArray()
+
+    def wait_for_subscribers(self, n: int = 1, timeout: float = 5.0) -> None:
+        """Block until ``n`` subscribers are connected."""
+        _wait_connections(self._pub, n, timeout, self.topic)
+
+    def send(self, q: NDArray[np.float64], stamp: float,
+             velocity: NDArray[np.float64] | None = None) -> None:
+        """Publish ``q`` [rad] as the array's data."""
+        self._msg.data = [float(x) for x in q]
+        self._pub.publish(self._msg)
+
+    def close(self) -> None:
+        """Unregister the publisher."""
+        self._pub.unregister()
+
+
+class CommandArraySubscriber:
+    """Subscribe to std_msgs/Float64MultiArray commands (a simulator's controller input).
+
+    Parameters
+    ----------
+    topic : str
+    callback : callable, optional
+        ``callback(q, received)`` with ``q`` ndarray [rad] and ``time.monotonic()``.
+    """
+
+    def __init__(self, topic: str, *,
+                 callback: Callable[[NDArray[np.float64], float], None] | None = None) -> None:
+        rospy = import_rospy()
+        from std_msgs.msg import Float64MultiArray
+
+        self.topic = topic
+        self._callback = callback
+        self._latest: tuple[NDArray[np.float64], float] | None = None
+        self.count = 0
+        self._sub = rospy.Subscriber(topic, Float64MultiArray, self._on_msg, tcp_nodelay=True,
+                                     queue_size=100)
+
+    def _on_msg(self, m: Any) -> None:
+        q = np.array(m.data, dtype=np.float64)
+        rx = time.monotonic()
+        self._latest = (q, rx)
+        self.count += 1
+        if self._callback is not None:
+            self._callback(q, rx)
+
+    def latest_command(self) -> tuple[NDArray[np.float64], float] | None:
+        """``(q, received)`` of the newest command, or None."""
+        return self._latest
+
+    def close(self) -> None:
+        """Unregister the subscriber."""
+        self._sub.unregister()

@@ -1,0 +1,229 @@
+"""Integrators: batched fixed-step RK4 on the input sampling, and an adaptive option.
+
+The fixed-step integrator advances every member of a batch with the classical RK4
+scheme on the trajectory's own grid. Inputs at the half steps come from the 4-point
+cubic midpoint ``(-u[k-1] + 9 u[k] + 9 u[k+1] - u[k+2]) / 16`` (4th-order accurate, so
+the scheme keeps its order; linear at the two ends). The loop runs in one compiled
+function (numba) over the batch and the time steps; it stops a member at the first
+non-finite state or a displacement beyond its limit and reports the step.
+
+The adaptive option calls :func:`scipy.integrate.solve_ivp` on the same compiled
+right-hand side with inputs interpolated by a cubic spline.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+from numpy.typing import NDArray
+
+from sloshlab.sloshing.models.multimode import rhs_multimode
+from sloshlab.sloshing.models.pendulum import (
+    rhs_pend_planar,
+    rhs_pend_yx_schoen,
+    rhs_pend_yx_tilt,
+    rhs_pend_zy,
+)
+from sloshlab.sloshing.models.smd import rhs_smd_schoen, rhs_smd_tilt
+
+__all__ = [
+    "MODEL_IDS",
+    "midpoint_inputs",
+    "rhs",
+    "rk4_batch",
+    "solve_adaptive",
+]
+
+#: Integer ids of the right-hand sides in the compiled dispatcher.
+MODEL_IDS = {
+    "smd_schoen": 0,
+    "smd_tilt": 1,
+    "pend_yx_schoen": 2,
+    "pend_yx_tilt": 3,
+    "pend_planar": 4,
+    "pend_zy": 5,
+    "multimode": 6,
+}
+
+
+@njit(cache=True)
+def rhs(model_id: int, t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
+        out: np.ndarray) -> None:
+    """Dispatch to the right-hand side ``model_id`` (see :data:`MODEL_IDS`)."""
+    if model_id == 0:
+        rhs_smd_schoen(t, x, u, p, out)
+    elif model_id == 1:
+        rhs_smd_tilt(t, x, u, p, out)
+    elif model_id == 2:
+        rhs_pend_yx_schoen(t, x, u, p, out)
+    elif model_id == 3:
+        rhs_pend_yx_tilt(t, x, u, p, out)
+    elif model_id == 4:
+        rhs_pend_planar(t, x, u, p, out)
+    elif model_id == 5:
+        rhs_pend_zy(t, x, u, p, out)
+    else:
+        rhs_multimode(t, x, u, p, out)
+
+
+def midpoint_inputs(U: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Inputs at the half steps, shape ``(..., n_steps - 1, n_inputs)``."""
+    mid = 0.5 * (U[..., 1:, :] + U[..., :-1, :])
+    if U.shape[-2] >= 4:
+        mid[..., 1:-1, :] = (
+            -U[..., :-3, :] + 9.0 * U[..., 1:-2, :] + 9.0 * U[..., 2:-1, :] - U[..., 3:, :]
+        ) / 16.0
+    return mid
+
+
+@njit(cache=True)
+def _rk4_one(model_id: int, t0: float, dt: float, U: np.ndarray, Um: np.ndarray,
+             x0: np.ndarray, p: np.ndarray, out: np.ndarray, n_check: int,
+             limit: float) -> int:
+    n = x0.shape[0]
+    n_steps = U.shape[0]
+    k1 = np.empty(n)
+    k2 = np.empty(n)
+    k3 = np.empty(n)
+    k4 = np.empty(n)
+    xs = np.empty(n)
+    x = x0.copy()
+    for j in range(n):
+        out[0, j] = x[j]
+    for i in range(n_steps - 1):
+        t = t0 + i * dt
+        rhs(model_id, t, x, U[i], p, k1)
+        for j in range(n):
+            xs[j] = x[j] + 0.5 * dt * k1[j]
+        rhs(model_id, t + 0.5 * dt, xs, Um[i], p, k2)
+        for j in range(n):
+            xs[j] = x[j] + 0.5 * dt * k2[j]
+        rhs(model_id, t + 0.5 * dt, xs, Um[i], p, k3)
+        for j in range(n):
+            xs[j] = x[j] + dt * k3[j]
+        rhs(model_id, t + dt, xs, U[i + 1], p, k4)
+        bad = False
+        for j in range(n):
+            x[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+            if not np.isfinite(x[j]):
+                bad = True
+            out[i + 1, j] = x[j]
+        for j in range(n_check):
+            if abs(x[j]) > limit:
+                bad = True
+        if bad:
+            return i + 1
+    return -1
+
+
+@njit(cache=True, parallel=True)
+def _rk4_many(model_id: int, t0: float, dt: float, U: np.ndarray, Um: np.ndarray,
+              X0: np.ndarray, P: np.ndarray, out: np.ndarray, n_check: int,
+              limit: float, fail: np.ndarray) -> None:
+    B = out.shape[0]
+    bu = U.shape[0]
+    bp = P.shape[0]
+    for b in prange(B):
+        iu = b if bu > 1 else 0
+        ip = b if bp > 1 else 0
+        fail[b] = _rk4_one(model_id, t0, dt, U[iu], Um[iu], X0[b], P[ip], out[b],
+                           n_check, limit)
+
+
+@njit(cache=True)
+def _rk4_serial(model_id: int, t0: float, dt: float, U: np.ndarray, Um: np.ndarray,
+                X0: np.ndarray, P: np.ndarray, out: np.ndarray, n_check: int,
+                limit: float, fail: np.ndarray) -> None:
+    B = out.shape[0]
+    bu = U.shape[0]
+    bp = P.shape[0]
+    for b in range(B):
+        iu = b if bu > 1 else 0
+        ip = b if bp > 1 else 0
+        fail[b] = _rk4_one(model_id, t0, dt, U[iu], Um[iu], X0[b], P[ip], out[b],
+                           n_check, limit)
+
+
+def rk4_batch(
+    model_id: int,
+    t0: float,
+    dt: float,
+    U: NDArray[np.float64],
+    X0: NDArray[np.float64],
+    P: NDArray[np.float64],
+    *,
+    n_check: int,
+    limit: float,
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Integrate a batch with fixed-step RK4 on the input grid.
+
+    Parameters
+    ----------
+    model_id : int
+        Right-hand side (see :data:`MODEL_IDS`).
+    t0, dt : float
+        Start time and step [s].
+    U : ndarray, shape (B_u, n_steps, 9)
+        Inputs at the grid points; ``B_u`` is 1 or the batch size.
+    X0 : ndarray, shape (B, n_states)
+        Initial states.
+    P : ndarray, shape (B_p, n_params)
+        Parameters; ``B_p`` is 1 or the batch size.
+    n_check : int
+        Number of leading states checked against ``limit``.
+    limit : float
+        Largest admissible magnitude of those states.
+
+    Returns
+    -------
+    states : ndarray, shape (B, n_steps, n_states)
+    fail : ndarray, shape (B,)
+        Index of the first bad sample per member, -1 where none.
+    """
+    U = np.ascontiguousarray(U, dtype=np.float64)
+    X0 = np.ascontiguousarray(X0, dtype=np.float64)
+    P = np.ascontiguousarray(P, dtype=np.float64)
+    Um = np.ascontiguousarray(midpoint_inputs(U))
+    B = X0.shape[0]
+    out = np.zeros((B, U.shape[1], X0.shape[1]))
+    fail = np.full(B, -1, dtype=np.int64)
+    runner = _rk4_many if B >= 8 else _rk4_serial
+    runner(int(model_id), float(t0), float(dt), U, Um, X0, P, out, int(n_check),
+           float(limit), fail)
+    return out, fail
+
+
+def solve_adaptive(
+    model_id: int,
+    t: NDArray[np.float64],
+    U: NDArray[np.float64],
+    x0: NDArray[np.float64],
+    p: NDArray[np.float64],
+    *,
+    method: str = "RK45",
+    rtol: float = 1e-8,
+    atol: float = 1e-12,
+) -> tuple[NDArray[np.float64], bool, str]:
+    """Integrate one member with :func:`scipy.integrate.solve_ivp` on the same RHS.
+
+    Inputs between the samples come from a cubic spline of ``U`` (shape
+    ``(n_steps, 9)``). Returns the states at ``t`` (shape ``(n_steps, n_states)``),
+    the success flag and the solver message.
+    """
+    from scipy.integrate import solve_ivp
+    from scipy.interpolate import CubicSpline
+
+    spline = CubicSpline(t, U, axis=0)
+    out = np.empty(x0.shape[0])
+    mid = int(model_id)
+
+    def fun(tt: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        rhs(mid, tt, x, spline(tt), p, out)
+        return out.copy()
+
+    sol = solve_ivp(fun, (float(t[0]), float(t[-1])), x0, method=method, t_eval=t,
+                    rtol=rtol, atol=atol)
+    y = sol.y.T if sol.success else np.full((t.shape[0], x0.shape[0]), np.nan)
+    if sol.success and y.shape[0] != t.shape[0]:
+        return y, False, "solver stopped early"
+    return y, bool(sol.success), str(sol.message)

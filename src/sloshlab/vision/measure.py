@@ -1,0 +1,703 @@
+"""Measure the sloshing height from an experiment folder with two videos.
+
+The folder holds the two videos, their intrinsics (OpenCV FileStorage YAML) and a
+``setup.yaml``::
+
+    marker: {dictionary: DICT_6X6_250, id: 0, size_m: 0.039}
+    container:
+      radius_m: 0.049
+      fill_height_m: 0.078
+      bottom_center_in_marker_m: [x, y, z]
+      axis_in_marker: [0, 1, 0]          # the lab's marker frame has Y up
+    cameras:
+      left:  {video: left.mp4,  intrinsics: left.yaml}
+      right: {video: right.mp4, intrinsics: right.yaml}
+
+Optional keys: ``cameras.<name>.extrinsics`` (a pose file from ``sloshlab calibrate
+extrinsics``; otherwise the marker is found in the first frames), ``cameras.<name>.crop``
+(``[x0, y0, x1, y1]`` px, a manual override of the automatic crop),
+``rest_frames`` (default 20: the first frames of both videos, and of their overlap, show
+the liquid at rest), ``sync: {offset_s: ..., min_zscore: 10, max_offset_s: ...}``.
+
+Pipeline: audio sync -> marker pose of each camera (median corners over the rest frames,
+IPPE_SQUARE) -> crop from the container geometry projected into each camera ->
+HSV thresholds calibrated on the rest frames -> one streaming pass per video (upper edge
+per column, highest pixel) -> the right camera's edges interpolated to the left frame
+times (sub-frame alignment) -> plane fit (default) or thesis triangulation -> eta relative
+to the median of the rest frames.
+"""
+
+from __future__ import annotations
+
+import csv
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
+
+from sloshlab._optional import require
+from sloshlab.errors import CalibrationError, ConfigError, DataFileError
+from sloshlab.vision.cameras import CameraIntrinsics, MarkerPose
+
+__all__ = [
+    "CameraSetup",
+    "ContainerSpec",
+    "ExperimentSetup",
+    "Measurement",
+    "container_frame",
+    "measure_experiment",
+    "read_setup",
+]
+
+Method = Literal["plane", "thesis"]
+
+
+@dataclass(frozen=True)
+class CameraSetup:
+    """One camera of an experiment (paths resolved against the folder)."""
+
+    name: str
+    video: Path
+    intrinsics: Path
+    extrinsics: Path | None = None
+    crop: tuple[int, int, int, int] | None = None
+
+
+@dataclass(frozen=True)
+class ContainerSpec:
+    """The cylindrical container in the marker frame (SI units)."""
+
+    radius: float
+    fill_height: float
+    bottom_center: NDArray[np.float64]
+    axis: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ExperimentSetup:
+    """Contents of ``setup.yaml``."""
+
+    path: Path
+    dictionary: str
+    marker_id: int
+    marker_size: float
+    container: ContainerSpec
+    left: CameraSetup
+    right: CameraSetup
+    rest_frames: int = 20
+    sync_offset: float | None = None
+    min_zscore: float = 10.0
+    max_offset: float | None = None
+
+
+def _get(d: Any, key: str, path: Path, where: str) -> Any:
+    if not isinstance(d, dict) or key not in d:
+        msg = f"{path}: missing key {where}{key}"
+        raise DataFileError(msg)
+    return d[key]
+
+
+def _num(v: Any, path: Path, where: str, *, positive: bool = False) -> float:
+    try:
+        x = float(v)
+    except (TypeError, ValueError) as err:
+        msg = f"{path}: {where} must be a number, got {v!r}"
+        raise DataFileError(msg) from err
+    if not np.isfinite(x) or (positive and x <= 0):
+        msg = f"{path}: {where} must be a {'positive ' if positive else ''}finite number, got {v!r}"
+        raise DataFileError(msg)
+    return x
+
+
+def _vec3(v: Any, path: Path, where: str) -> NDArray[np.float64]:
+    if not isinstance(v, list | tuple) or len(v) != 3:
+        msg = f"{path}: {where} must be a list of 3 numbers, got {v!r}"
+        raise DataFileError(msg)
+    return np.array([_num(x, path, where) for x in v])
+
+
+def read_setup(path: str | Path) -> ExperimentSetup:
+    """Read and validate ``setup.yaml`` (see the module docstring).
+
+    Raises
+    ------
+    DataFileError
+        Missing file or key, wrong type, a referenced file that does not exist; the
+        message names the file and the key.
+    """
+    yaml = require("yaml", extra="vision", purpose="sloshlab.vision.measure")
+    p = Path(path)
+    if not p.is_file():
+        msg = f"setup file {p} does not exist"
+        raise DataFileError(msg)
+    try:
+        data = yaml.safe_load(p.read_text())
+    except yaml.YAMLError as err:
+        msg = f"{p} is not valid YAML: {err}"
+        raise DataFileError(msg) from err
+    if not isinstance(data, dict):
+        msg = f"{p}: expected a mapping with keys marker, container, cameras"
+        raise DataFileError(msg)
+    mk = _get(data, "marker", p, "")
+    ct = _get(data, "container", p, "")
+    cams = _get(data, "cameras", p, "")
+    axis = _vec3(_get(ct, "axis_in_marker", p, "container."), p, "container.axis_in_marker")
+    if np.linalg.norm(axis) < 1e-9:
+        msg = f"{p}: container.axis_in_marker must not be zero"
+        raise DataFileError(msg)
+    container = ContainerSpec(
+        _num(_get(ct, "radius_m", p, "container."), p, "container.radius_m", positive=True),
+        _num(_get(ct, "fill_height_m", p, "container."), p, "container.fill_height_m",
+             positive=True),
+        _vec3(_get(ct, "bottom_center_in_marker_m", p, "container."), p,
+              "container.bottom_center_in_marker_m"),
+        axis / np.linalg.norm(axis),
+    )
+    cam_setups = {}
+    for name in ("left", "right"):
+        c = _get(cams, name, p, "cameras.")
+        video = p.parent / str(_get(c, "video", p, f"cameras.{name}."))
+        intr = p.parent / str(_get(c, "intrinsics", p, f"cameras.{name}."))
+        for f, key in ((video, "video"), (intr, "intrinsics")):
+            if not f.is_file():
+                msg = f"{p}: cameras.{name}.{key} file {f} does not exist"
+                raise DataFileError(msg)
+        ext = c.get("extrinsics")
+        ext_p = None if ext is None else p.parent / str(ext)
+        if ext_p is not None and not ext_p.is_file():
+            msg = f"{p}: cameras.{name}.extrinsics file {ext_p} does not exist"
+            raise DataFileError(msg)
+        crop = c.get("crop")
+        if crop is not None:
+            if not isinstance(crop, list) or len(crop) != 4:
+                msg = f"{p}: cameras.{name}.crop must be [x0, y0, x1, y1] in pixels"
+                raise DataFileError(msg)
+            crop = tuple(int(_num(v, p, f"cameras.{name}.crop")) for v in crop)
+            if not (crop[0] < crop[2] and crop[1] < crop[3]):
+                msg = f"{p}: cameras.{name}.crop needs x0 < x1 and y0 < y1, got {crop}"
+                raise DataFileError(msg)
+        cam_setups[name] = CameraSetup(name, video, intr, ext_p, crop)
+    sync = data.get("sync") or {}
+    rest = int(_num(data.get("rest_frames", 20), p, "rest_frames", positive=True))
+    return ExperimentSetup(
+        p,
+        str(_get(mk, "dictionary", p, "marker.")),
+        int(_num(_get(mk, "id", p, "marker."), p, "marker.id")),
+        _num(_get(mk, "size_m", p, "marker."), p, "marker.size_m", positive=True),
+        container,
+        cam_setups["left"],
+        cam_setups["right"],
+        rest_frames=max(3, rest),
+        sync_offset=None if sync.get("offset_s") is None else _num(sync["offset_s"], p,
+                                                                    "sync.offset_s"),
+        min_zscore=_num(sync.get("min_zscore", 10.0), p, "sync.min_zscore"),
+        max_offset=None if sync.get("max_offset_s") is None else _num(
+            sync["max_offset_s"], p, "sync.max_offset_s", positive=True),
+    )
+
+
+def container_frame(bottom_center: npt.ArrayLike, axis: npt.ArrayLike) -> NDArray[np.float64]:
+    """``container2marker`` transform: z = axis, x = marker x made orthogonal, y = z × x."""
+    z = np.asarray(axis, dtype=np.float64)
+    z = z / np.linalg.norm(z)
+    ref = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
+    x = ref - (ref @ z) * z
+    x /= np.linalg.norm(x)
+    T = np.eye(4)
+    T[:3, :3] = np.stack([x, np.cross(z, x), z], axis=1)
+    T[:3, 3] = np.asarray(bottom_center, dtype=np.float64)
+    return T
+
+
+# ----------------------------------------------------------------- camera pass
+
+
+@dataclass
+class _CameraTrack:
+    name: str
+    intr: CameraIntrinsics
+    pose: MarkerPose
+    cam2container: NDArray[np.float64]
+    roi: tuple[int, int, int, int]
+    t: NDArray[np.float64]
+    edges: NDArray[np.float32]  # (n, n_cols) full-frame rows
+    tops: NDArray[np.float64]  # (n, 2)
+    area: NDArray[np.int64]
+    thresholds: Any
+    fps: float
+
+    @property
+    def center(self) -> NDArray[np.float64]:
+        return self.cam2container[:3, 3]
+
+    def rays(self, pixels: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Container-frame ray directions for full-frame pixels (..., 2)."""
+        return self.intr.rays(pixels) @ self.cam2container[:3, :3].T
+
+
+def _pixel_rays_container(
+    intr: CameraIntrinsics, cam2container: NDArray[np.float64], roi: tuple[int, int, int, int]
+) -> NDArray[np.float64]:
+    x0, y0, x1, y1 = roi
+    uu, vv = np.meshgrid(np.arange(x0, x1, dtype=float), np.arange(y0, y1, dtype=float))
+    return intr.rays(np.stack([uu, vv], axis=-1)) @ cam2container[:3, :3].T
+
+
+def _segment_z_length(
+    near: NDArray[np.float64], far: NDArray[np.float64], z_lo: float, z_hi: float
+) -> NDArray[np.float64]:
+    """Length of the chord near->far with z in [z_lo, z_hi]; 0 where NaN."""
+    zn, zf = near[..., 2], far[..., 2]
+    seg = np.linalg.norm(far - near, axis=-1)
+    dz = zf - zn
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ta = np.where(np.abs(dz) > 1e-12, (z_lo - zn) / dz, np.where(zn >= z_lo, -np.inf, np.inf))
+        tb = np.where(np.abs(dz) > 1e-12, (z_hi - zn) / dz, np.where(zn <= z_hi, np.inf, -np.inf))
+        lo = np.clip(np.minimum(ta, tb), 0.0, 1.0)
+        hi = np.clip(np.maximum(ta, tb), 0.0, 1.0)
+    out = seg * np.maximum(hi - lo, 0.0)
+    return np.nan_to_num(out)
+
+
+def _auto_crop(
+    intr: CameraIntrinsics, cam2container: NDArray[np.float64], spec: ContainerSpec, name: str
+) -> tuple[int, int, int, int]:
+    R = spec.radius
+    ang = np.linspace(0, 2 * np.pi, 73)
+    zs = np.linspace(spec.fill_height - 0.5 * R, spec.fill_height + 0.75 * R, 6)
+    pts = np.array([[1.04 * R * np.cos(a), 1.04 * R * np.sin(a), z] for z in zs for a in ang])
+    container2cam = np.linalg.inv(cam2container)
+    pc = pts @ container2cam[:3, :3].T + container2cam[:3, 3]
+    if (pc[:, 2] <= 0.01).any():
+        msg = (
+            f"camera {name}: the container given in setup.yaml is (partly) behind the "
+            "camera; check container.bottom_center_in_marker_m and the marker pose"
+        )
+        raise CalibrationError(msg)
+    uv = intr.project(pc)
+    u0, v0 = uv.min(axis=0)
+    u1, v1 = uv.max(axis=0)
+    wpx = u1 - u0
+    u0, u1 = u0 - 0.15 * wpx, u1 + 0.15 * wpx
+    box = np.array([np.floor(u0), np.floor(v0) - 2, np.ceil(u1) + 1, np.ceil(v1) + 3])
+    clipped = np.clip(box, 0, [intr.width, intr.height, intr.width, intr.height])
+    area = (box[2] - box[0]) * (box[3] - box[1])
+    carea = max(clipped[2] - clipped[0], 0) * max(clipped[3] - clipped[1], 0)
+    if wpx < 8 or carea < 0.6 * area:
+        msg = (
+            f"camera {name}: the container given in setup.yaml projects to "
+            f"u in [{u0:.0f}, {u1:.0f}], v in [{v0:.0f}, {v1:.0f}] px, not inside the "
+            f"{intr.width}x{intr.height} image; container not found"
+        )
+        raise CalibrationError(msg)
+    return tuple(int(v) for v in clipped)  # type: ignore[return-value]
+
+
+def _masks(
+    intr: CameraIntrinsics,
+    cam2container: NDArray[np.float64],
+    roi: tuple[int, int, int, int],
+    spec: ContainerSpec,
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_], NDArray[np.bool_]]:
+    """Expected liquid, background and lighting-reference masks at rest (crop coords)."""
+    from scipy import ndimage
+
+    from sloshlab.vision.surface import wall_intersections
+
+    R, h = spec.radius, spec.fill_height
+    d = _pixel_rays_container(intr, cam2container, roi)
+    o = cam2container[:3, 3]
+    near, far, off = wall_intersections(o, d, R)
+    L_rest = _segment_z_length(near, far, 0.0, h)
+    L_high = _segment_z_length(near, far, 0.0, h + 0.15 * R)
+    liquid = ndimage.binary_erosion(L_rest > 0.25 * R, iterations=2)
+    background = (L_high == 0) & ~((off > 0.85) & (off < 1.25))
+    # reference: backdrop beside the container, at heights just above the rest surface
+    with np.errstate(invalid="ignore", divide="ignore"):
+        dxy = d[..., :2]
+        t_c = -(o[0] * dxy[..., 0] + o[1] * dxy[..., 1]) / np.sum(dxy * dxy, axis=-1)
+    z_c = o[2] + t_c * d[..., 2]
+    reference = (off > 1.3) & (z_c > h + 0.1 * R) & (z_c < h + 0.75 * R)
+    if reference.sum() < 30:
+        reference = np.zeros_like(reference)
+        reference[:4] = True
+    return liquid, background, reference
+
+
+def _camera_pass(
+    cam: CameraSetup,
+    setup: ExperimentSetup,
+    thresholds_mode: str,
+    progress: bool,
+) -> _CameraTrack:
+    from sloshlab.frames import invert_transforms
+    from sloshlab.vision.cameras import estimate_marker_pose, read_intrinsics, read_marker_pose
+    from sloshlab.vision.segment import THESIS_THRESHOLDS, LiquidSegmenter, calibrate_thresholds
+    from sloshlab.vision.video import iter_gray_frames, iter_roi_frames, probe_video
+
+    intr = read_intrinsics(cam.intrinsics)
+    info = probe_video(cam.video)
+    if (info.width, info.height) != intr.size:
+        msg = (
+            f"{cam.video} is {info.width}x{info.height} but its intrinsics {cam.intrinsics} "
+            f"are for {intr.width}x{intr.height}"
+        )
+        raise DataFileError(msg)
+    n_rest = setup.rest_frames
+    if cam.extrinsics is not None:
+        pose = read_marker_pose(cam.extrinsics)
+    else:
+        pose = estimate_marker_pose(
+            (g for _, g in iter_gray_frames(cam.video, max_frames=n_rest)),
+            intr, dictionary=setup.dictionary, marker_id=setup.marker_id,
+            size=setup.marker_size, source=f"{cam.video} (camera {cam.name})",
+        )
+    if pose.reprojection_error > 3.0:
+        msg = (
+            f"camera {cam.name}: marker reprojection error {pose.reprojection_error:.2f} px "
+            "> 3 px; wrong intrinsics or marker size?"
+        )
+        raise CalibrationError(msg)
+    spec = setup.container
+    c2m = container_frame(spec.bottom_center, spec.axis)
+    cam2container = invert_transforms(c2m) @ invert_transforms(pose.marker2cam)
+    roi = cam.crop if cam.crop is not None else _auto_crop(intr, cam2container, spec, cam.name)
+    x0, y0, x1, y1 = roi
+    x0, y0, x1, y1 = x0 - x0 % 2, y0 - y0 % 2, x1 + x1 % 2, y1 + y1 % 2
+    roi = (max(x0, 0), max(y0, 0), min(x1, intr.width), min(y1, intr.height))
+    liquid, background, reference = _masks(intr, cam2container, roi, spec)
+
+    frames = iter_roi_frames(cam.video, roi)
+    buffered: list[tuple[float, NDArray[np.uint8]]] = []
+    for item in frames:
+        buffered.append(item)
+        if len(buffered) >= n_rest:
+            break
+    if len(buffered) < n_rest:
+        msg = f"{cam.video} has only {len(buffered)} frames; need more than {n_rest}"
+        raise DataFileError(msg)
+    if thresholds_mode == "thesis":
+        thr = THESIS_THRESHOLDS
+    else:
+        thr = calibrate_thresholds(
+            [b for _, b in buffered], liquid, background, reference,
+            source=f"{cam.video} (camera {cam.name})",
+        )
+    seg = LiquidSegmenter(thr, (roi[0], roi[1]), reference)
+    if thresholds_mode != "thesis":
+        _check_container(seg, buffered[0][1], liquid, background, cam.name)
+    n_est = info.n_frames or int(info.duration * info.fps) or 0
+    bar = _progress(progress, n_est, cam.name)
+    ts: list[float] = []
+    edges: list[NDArray[np.float32]] = []
+    tops: list[tuple[float, float]] = []
+    areas: list[int] = []
+
+    def consume(t: float, roi_img: NDArray[np.uint8]) -> None:
+        fe = seg(roi_img)
+        ts.append(t)
+        edges.append(fe.edge_rows)
+        tops.append(fe.top)
+        areas.append(fe.area)
+        if bar is not None:
+            bar.update(1)
+
+    try:
+        for t, img in buffered:
+            consume(t, img)
+        buffered.clear()
+        for t, img in frames:
+            consume(t, img)
+    finally:
+        if bar is not None:
+            bar.close()
+    return _CameraTrack(
+        cam.name, intr, pose, cam2container, roi, np.array(ts), np.stack(edges),
+        np.array(tops, dtype=np.float64), np.array(areas), thr, info.fps,
+    )
+
+
+def _check_container(
+    seg: Any, roi: NDArray[np.uint8], liquid: NDArray[np.bool_],
+    background: NDArray[np.bool_], name: str,
+) -> None:
+    m, _ = seg.mask(roi)
+    m = m > 0
+    hit = float(m[liquid].mean()) if liquid.any() else 0.0
+    spill = float(m[background].mean()) if background.any() else 1.0
+    if hit < 0.8 or spill > 0.05:
+        msg = (
+            f"camera {name}: the liquid seen at rest does not match the container placed by "
+            f"setup.yaml ({hit:.0%} of the expected liquid pixels found, {spill:.0%} of the "
+            "expected background segmented as liquid); container not found"
+        )
+        raise CalibrationError(msg)
+
+
+def _progress(enabled: bool, total: int, name: str) -> Any:
+    if not enabled:
+        return None
+    try:
+        tqdm = require("tqdm", extra="progress", purpose="the progress bar").tqdm
+    except ImportError:
+        return None
+    return tqdm(total=total or None, desc=f"camera {name}", unit="frame")
+
+
+# ------------------------------------------------------------------ results
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """Sloshing height measured from two videos.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Time of each sample on the left video's clock, from its first frame [s].
+    eta : ndarray, shape (n,)
+        Sloshing height of the peak above the rest level [m]; NaN only where
+        ``flags`` says why.
+    peak : ndarray, shape (n, 3)
+        Peak point in the container frame [m].
+    confidence : ndarray, shape (n,)
+        Per-frame confidence in [0, 1].
+    flags : list of str
+        Per-frame flags joined by ``|`` (empty if none): ``left_gap``/``right_gap``
+        (dropped frames next to this one), ``one_camera``, ``no_liquid``,
+        ``few_points``.
+    method : str
+        ``"plane"`` or ``"thesis"``.
+    sync_offset : float
+        ``t_left - t_right`` used [s].
+    sync_zscore : float
+        Peak z-score of the audio correlation (NaN if the offset was given).
+    rest_level : float
+        Rest liquid height above the container bottom measured at rest [m].
+    poses : dict
+        ``MarkerPose`` per camera.
+    info : dict
+        Other diagnostics (crops, thresholds, dropped frames, ray gaps...).
+    """
+
+    t: NDArray[np.float64]
+    eta: NDArray[np.float64]
+    peak: NDArray[np.float64]
+    confidence: NDArray[np.float64]
+    flags: list[str]
+    method: str
+    sync_offset: float
+    sync_zscore: float
+    rest_level: float
+    poses: dict[str, MarkerPose] = field(repr=False)
+    info: dict[str, Any] = field(repr=False)
+
+    def to_csv(self, path: str | Path) -> None:
+        """Write ``t,eta,peak_x,peak_y,peak_z,confidence,flags`` (SI units: s, m)."""
+        with Path(path).open("w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["t", "eta", "peak_x", "peak_y", "peak_z", "confidence", "flags"])
+            for i in range(self.t.size):
+                w.writerow([
+                    f"{self.t[i]:.6f}", _fmt(self.eta[i]), _fmt(self.peak[i, 0]),
+                    _fmt(self.peak[i, 1]), _fmt(self.peak[i, 2]),
+                    f"{self.confidence[i]:.3f}", self.flags[i],
+                ])
+
+    def plot(self, path: str | Path) -> None:
+        """Save a PNG of eta(t) [mm] with the low-confidence samples marked."""
+        require("matplotlib", extra="plot", purpose="Measurement.plot")
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(2, 1, figsize=(9, 5), sharex=True)
+        ax[0].plot(self.t, self.eta * 1e3, lw=1)
+        low = self.confidence < 0.5
+        ax[0].plot(self.t[low], self.eta[low] * 1e3, "r.", ms=3, label="confidence < 0.5")
+        ax[0].set_ylabel("eta [mm]")
+        ax[0].set_title(f"sloshing height ({self.method} method)")
+        ax[0].legend(loc="upper right")
+        ax[1].plot(self.t, self.confidence, lw=1)
+        ax[1].set_ylabel("confidence")
+        ax[1].set_xlabel("t [s]")
+        fig.tight_layout()
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+
+
+def _fmt(x: float) -> str:
+    return "nan" if not np.isfinite(x) else f"{x:.6f}"
+
+
+def _gaps(t: NDArray[np.float64], fps: float) -> NDArray[np.bool_]:
+    """True for frames that follow a dropped frame (time step > 1.5 periods)."""
+    dt = np.diff(t)
+    nominal = 1.0 / fps if fps > 0 else float(np.median(dt))
+    gap = np.zeros(t.size, bool)
+    gap[1:] = dt > 1.5 * nominal
+    return gap
+
+
+def measure_experiment(
+    directory: str | Path,
+    *,
+    method: Method = "plane",
+    thresholds: Literal["calibrated", "thesis"] = "calibrated",
+    setup_name: str = "setup.yaml",
+    progress: bool = False,
+    on_stage: Callable[[str], None] | None = None,
+) -> Measurement:
+    """Measure the sloshing height eta(t) from an experiment folder.
+
+    Parameters
+    ----------
+    directory : str or Path
+        Folder holding ``setup.yaml``, the videos and the intrinsics.
+    method : {"plane", "thesis"}
+        ``"plane"`` (default): back-project the upper edge onto the wall and fit the
+        surface plane; ``"thesis"``: triangulate the highest pixels.
+    thresholds : {"calibrated", "thesis"}
+        ``"calibrated"`` (default): lighting-normalised HSV thresholds calibrated on the
+        rest frames; ``"thesis"``: the lab's fixed thresholds, for comparison.
+    setup_name : str
+        Name of the setup file in the folder.
+    progress : bool
+        Show a progress bar (needs tqdm).
+    on_stage : callable, optional
+        Called with a short description at each stage (for logging).
+
+    Returns
+    -------
+    Measurement
+
+    Raises
+    ------
+    DataFileError
+        Missing or inconsistent files (no audio, resolution mismatch, ...).
+    CalibrationError
+        Marker not found, container not found, audio correlation too weak.
+    """
+    from sloshlab.vision.surface import fit_planes, peak_from_planes, triangulate_midpoints
+    from sloshlab.vision.sync import sync_videos
+    from sloshlab.vision.video import probe_video
+
+    if method not in ("plane", "thesis"):
+        msg = f"method must be 'plane' or 'thesis', got {method!r}"
+        raise ConfigError(msg)
+    if thresholds not in ("calibrated", "thesis"):
+        msg = f"thresholds must be 'calibrated' or 'thesis', got {thresholds!r}"
+        raise ConfigError(msg)
+    stage = on_stage or (lambda s: None)
+    setup = read_setup(Path(directory) / setup_name)
+    li, ri = probe_video(setup.left.video), probe_video(setup.right.video)
+    if (li.width, li.height) != (ri.width, ri.height):
+        msg = (
+            f"the videos have different resolutions: {setup.left.video} is "
+            f"{li.width}x{li.height}, {setup.right.video} is {ri.width}x{ri.height}"
+        )
+        raise DataFileError(msg)
+    if setup.sync_offset is not None:
+        offset, zscore = setup.sync_offset, float("nan")
+    else:
+        stage("audio sync")
+        s = sync_videos(setup.left.video, setup.right.video, min_zscore=setup.min_zscore,
+                        max_offset=setup.max_offset)
+        offset, zscore = s.offset, s.zscore
+    stage("left camera")
+    L = _camera_pass(setup.left, setup, thresholds, progress)
+    stage("right camera")
+    Rt = _camera_pass(setup.right, setup, thresholds, progress)
+    # right frames on the left clock; keep left frames inside the right's span
+    tr = Rt.t + offset
+    inside = (L.t >= tr[0]) & (L.t <= tr[-1])
+    if inside.sum() < setup.rest_frames + 2:
+        msg = (
+            f"the videos overlap for only {int(inside.sum())} frames after synchronisation "
+            f"(offset {offset:+.4f} s)"
+        )
+        raise DataFileError(msg)
+    idx = np.flatnonzero(inside)
+    tl = L.t[idx]
+    j = np.clip(np.searchsorted(tr, tl, side="right") - 1, 0, tr.size - 2)
+    w = ((tl - tr[j]) / (tr[j + 1] - tr[j]))[:, None]
+    r_edges = (1 - w) * Rt.edges[j] + w * Rt.edges[j + 1]
+    r_tops = (1 - w) * Rt.tops[j] + w * Rt.tops[j + 1]
+    gap_l = _gaps(L.t, L.fps)[idx]
+    gap_r_all = _gaps(Rt.t, Rt.fps)
+    gap_r = gap_r_all[j + 1]
+    # a right-camera gap: do not interpolate across it, use the left camera alone
+    r_edges[gap_r] = np.nan
+    n = idx.size
+    flags: list[list[str]] = [[] for _ in range(n)]
+    for k in np.flatnonzero(gap_l):
+        flags[k].append("left_gap")
+    for k in np.flatnonzero(gap_r):
+        flags[k].append("right_gap")
+    spec = setup.container
+    n_rest = setup.rest_frames
+    info: dict[str, Any] = {
+        "crop": {"left": L.roi, "right": Rt.roi},
+        "thresholds": {"left": L.thresholds, "right": Rt.thresholds},
+        "dropped_frames": {"left": int(_gaps(L.t, L.fps).sum()), "right": int(gap_r_all.sum())},
+        "fps": {"left": L.fps, "right": Rt.fps},
+    }
+    stage("height")
+    if method == "plane":
+        cams = []
+        for trk, e in ((L, L.edges[idx]), (Rt, r_edges)):
+            x0 = trk.roi[0]
+            u = np.broadcast_to(np.arange(e.shape[1], dtype=float) + x0, e.shape)
+            pix = np.stack([u, e.astype(np.float64)], axis=-1)
+            d = np.full((*e.shape, 3), np.nan)
+            ok = np.isfinite(e)
+            d[ok] = trk.rays(pix[ok])
+            cams.append((trk.center, d))
+        fit = fit_planes(cams, spec.radius, init=(spec.fill_height, 0.0, 0.0))
+        rest = np.nanmedian(fit.coef[:n_rest], axis=0)
+        if not np.all(np.isfinite(rest)):
+            msg = "no liquid surface found in the rest frames"
+            raise CalibrationError(msg)
+        eta, peak = peak_from_planes(fit.coef, rest, spec.radius)
+        n_ok_rest = float(np.median(fit.n_points[:n_rest]))
+        cover = np.clip(fit.n_points / max(n_ok_rest, 1.0), 0, 1)
+        rms = np.nan_to_num(fit.rms, nan=np.inf)
+        conf = cover * fit.inlier_fraction * np.exp(-0.5 * (rms / 1e-3) ** 2)
+        rest_level = float(rest[0])
+        one_cam = [np.isfinite(c[1][..., 0]).sum(axis=1) == 0 for c in cams]
+        for k in range(n):
+            if one_cam[0][k] != one_cam[1][k]:
+                flags[k].append("one_camera")
+            if not np.isfinite(eta[k]):
+                flags[k].append("no_liquid" if fit.n_points[k] == 0 else "few_points")
+        info["plane"] = fit
+    else:
+        pl = L.tops[idx]
+        pr = r_tops
+        dl = np.full((n, 3), np.nan)
+        dr = np.full((n, 3), np.nan)
+        okl, okr = np.isfinite(pl).all(1), np.isfinite(pr).all(1) & ~gap_r
+        dl[okl] = L.rays(pl[okl])
+        dr[okr] = Rt.rays(pr[okr])
+        pts, gap = triangulate_midpoints(L.center, dl, Rt.center, dr)
+        z0 = float(np.nanmedian(pts[:n_rest, 2]))
+        eta = pts[:, 2] - z0
+        peak = pts
+        rest_level = z0
+        conf = np.where(np.isfinite(eta), np.exp(-0.5 * (np.nan_to_num(gap) / 3e-3) ** 2), 0.0)
+        for k in range(n):
+            if not np.isfinite(eta[k]):
+                flags[k].append("no_liquid")
+        info["ray_gap"] = gap
+    conf = np.where(np.isfinite(eta), conf, 0.0)
+    for k in np.flatnonzero(gap_r | gap_l):
+        conf[k] *= 0.5
+    return Measurement(
+        tl - L.t[0], eta, peak, conf, ["|".join(f) for f in flags], method, float(offset),
+        float(zscore), rest_level, {"left": L.pose, "right": Rt.pose}, info,
+    )

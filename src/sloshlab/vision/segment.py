@@ -1,0 +1,288 @@
+"""Liquid segmentation in a container crop: lighting normalisation, HSV, largest blob.
+
+Per frame (a BGR crop around the container):
+
+1. **Lighting normalisation.** The median colour of a *reference region* (backdrop
+   pixels next to the container, which never hold liquid) is mapped to neutral grey 200
+   by a per-channel gain. A light that dims or changes colour as the robot moves scales
+   every pixel's channels alike (to first order), so this cancels it; the thesis'
+   fixed thresholds did not, and failed on its slow Lemniscate test.
+2. **HSV in-range** with thresholds *calibrated from frames at rest* (see
+   :func:`calibrate_thresholds`), not hard-coded. Hue is first rotated so that the liquid's
+   hue sits at 90, which makes the range valid for any dye colour (red wraps at 0/180).
+3. **Largest connected blob** (8-connectivity), as in the thesis.
+4. **Upper edge**: per column the first blob row from the top, refined to a sub-pixel row
+   where the saturation crosses the threshold; and the thesis' "highest liquid pixel".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sloshlab._optional import require
+from sloshlab.errors import CalibrationError, ConfigError
+
+__all__ = [
+    "FrameEdges",
+    "HsvThresholds",
+    "LiquidSegmenter",
+    "THESIS_THRESHOLDS",
+    "calibrate_thresholds",
+]
+
+#: Neutral grey the reference region is mapped to.
+REFERENCE_GREY = 200.0
+
+
+def _cv2() -> Any:
+    return require("cv2", extra="vision", purpose="sloshlab.vision.segment")
+
+
+@dataclass(frozen=True)
+class HsvThresholds:
+    """HSV thresholds on OpenCV's scale (H 0..179, S and V 0..255).
+
+    Parameters
+    ----------
+    hue_center : float
+        Hue of the liquid.
+    hue_halfwidth : float
+        Accepted hue distance from ``hue_center`` (circular).
+    s_min : float
+        Minimum saturation; also the level of the sub-pixel edge.
+    v_min : float
+        Minimum value (brightness).
+    normalize : bool
+        Whether frames are lighting-normalised before thresholding.
+    """
+
+    hue_center: float
+    hue_halfwidth: float
+    s_min: float
+    v_min: float = 0.0
+    normalize: bool = True
+
+    def __post_init__(self) -> None:
+        if not (0 <= self.hue_center < 180 and 0 < self.hue_halfwidth <= 90):
+            msg = (
+                f"hue_center must be in [0, 180) and hue_halfwidth in (0, 90], got "
+                f"{self.hue_center}, {self.hue_halfwidth}"
+            )
+            raise ConfigError(msg)
+        if not (0 <= self.s_min <= 255 and 0 <= self.v_min <= 255):
+            msg = f"s_min and v_min must be in [0, 255], got {self.s_min}, {self.v_min}"
+            raise ConfigError(msg)
+
+    @classmethod
+    def from_ranges(
+        cls,
+        hue: tuple[float, float],
+        saturation: tuple[float, float] = (0, 255),
+        value: tuple[float, float] = (0, 255),
+        *,
+        normalize: bool = False,
+    ) -> HsvThresholds:
+        """Thresholds from thesis-style ranges ``H in [h0, h1]``, ``S >= s0``, ``V >= v0``."""
+        return cls(
+            (hue[0] + hue[1]) / 2.0, (hue[1] - hue[0]) / 2.0, float(saturation[0]),
+            float(value[0]), normalize,
+        )
+
+
+#: The lab's fixed thresholds (Sloshing_Detection.m: H in [88, 120], S in [50, 255],
+#: V in [0, 255] on OpenCV's scale), without lighting normalisation.
+THESIS_THRESHOLDS = HsvThresholds.from_ranges((88, 120), (50, 255), (0, 255), normalize=False)
+
+
+@dataclass(frozen=True)
+class FrameEdges:
+    """Segmentation result of one frame.
+
+    Attributes
+    ----------
+    edge_rows : ndarray, shape (n_cols,), float32
+        Sub-pixel row of the liquid's upper edge per crop column, in full-frame pixel
+        coordinates; NaN where the column holds no liquid.
+    top : tuple of float
+        ``(u, v)`` full-frame pixel of the highest liquid pixel (thesis method); NaN if none.
+    area : int
+        Pixel count of the largest blob.
+    """
+
+    edge_rows: NDArray[np.float32]
+    top: tuple[float, float]
+    area: int
+
+
+class LiquidSegmenter:
+    """Segment the liquid in crops of one camera.
+
+    Parameters
+    ----------
+    thresholds : HsvThresholds
+        From :func:`calibrate_thresholds` (or :data:`THESIS_THRESHOLDS`).
+    origin : tuple of int
+        ``(x0, y0)`` full-frame pixel of the crop's top-left corner.
+    reference : ndarray of bool, shape (h, w), optional
+        Backdrop pixels of the crop used for lighting normalisation (required when
+        ``thresholds.normalize``).
+    """
+
+    def __init__(
+        self,
+        thresholds: HsvThresholds,
+        origin: tuple[int, int],
+        reference: NDArray[np.bool_] | None = None,
+    ) -> None:
+        if thresholds.normalize and (reference is None or int(reference.sum()) < 10):
+            msg = "lighting normalisation needs a reference region of at least 10 pixels"
+            raise ConfigError(msg)
+        self.thresholds = thresholds
+        self.origin = (int(origin[0]), int(origin[1]))
+        self._ref_idx = None if reference is None else np.flatnonzero(reference.ravel())
+        shift = (np.arange(256) - thresholds.hue_center + 90.0) % 180.0
+        lut = np.empty((256, 1, 3), np.uint8)
+        lut[:, 0, 0] = np.where(np.arange(256) < 180, np.round(shift), 0).astype(np.uint8)
+        lut[:, 0, 1] = np.arange(256)
+        lut[:, 0, 2] = np.arange(256)
+        self._lut = lut
+        hw = thresholds.hue_halfwidth
+        self._lo = np.array([max(0.0, 90 - hw), thresholds.s_min, thresholds.v_min])
+        self._hi = np.array([min(179.0, 90 + hw), 255.0, 255.0])
+
+    def reference_color(self, roi: NDArray[np.uint8]) -> NDArray[np.float64]:
+        """Median BGR colour of the reference region in a crop, shape (3,)."""
+        if self._ref_idx is None:
+            return np.full(3, np.nan)
+        px = roi.reshape(-1, 3)[self._ref_idx]
+        return np.median(px, axis=0).astype(np.float64)
+
+    def hsv(self, roi: NDArray[np.uint8]) -> NDArray[np.uint8]:
+        """Lighting-normalised HSV of a crop with the hue rotated (liquid at 90)."""
+        cv2 = _cv2()
+        if self.thresholds.normalize:
+            ref = np.maximum(self.reference_color(roi), 1.0)
+            roi = cv2.transform(roi, np.diag(REFERENCE_GREY / ref))
+        hsv = cv2.cvtColor(roi, cv2.COLOR_BGR2HSV)
+        return cv2.LUT(hsv, self._lut)
+
+    def mask(self, roi: NDArray[np.uint8]) -> tuple[NDArray[np.uint8], NDArray[np.uint8]]:
+        """Binary liquid mask (0/255) of a crop and its HSV image."""
+        cv2 = _cv2()
+        hsv = self.hsv(roi)
+        return cv2.inRange(hsv, self._lo, self._hi), hsv
+
+    def __call__(self, roi: NDArray[np.uint8]) -> FrameEdges:
+        """Segment one crop (BGR uint8) and return its upper edge."""
+        cv2 = _cv2()
+        m, hsv = self.mask(roi)
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
+        w = roi.shape[1]
+        x0, y0 = self.origin
+        if n <= 1:
+            return FrameEdges(np.full(w, np.nan, np.float32), (np.nan, np.nan), 0)
+        k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+        blob = labels == k
+        has = blob.any(axis=0)
+        r = blob.argmax(axis=0)
+        cols = np.flatnonzero(has)
+        rows = r[cols]
+        edge = np.full(w, np.nan, np.float32)
+        s = hsv[..., 1]
+        thr = float(self.thresholds.s_min)
+        above = np.maximum(rows - 1, 0)
+        s1 = s[rows, cols].astype(np.float32)
+        s0 = s[above, cols].astype(np.float32)
+        den = s1 - s0
+        frac = np.where(den > 0, (thr - s0) / np.where(den > 0, den, 1.0), 0.5)
+        sub = above + np.clip(frac, 0.0, 1.0) * (rows - above)
+        edge[cols] = sub + y0
+        top_row = int(stats[k, cv2.CC_STAT_TOP])
+        top_cols = np.flatnonzero(blob[top_row])
+        top = (float(top_cols.mean()) + x0, float(top_row + y0))
+        return FrameEdges(edge, top, int(stats[k, cv2.CC_STAT_AREA]))
+
+
+def calibrate_thresholds(
+    rest_rois: list[NDArray[np.uint8]],
+    liquid: NDArray[np.bool_],
+    background: NDArray[np.bool_],
+    reference: NDArray[np.bool_],
+    *,
+    source: str = "camera",
+) -> HsvThresholds:
+    """Calibrate HSV thresholds from crops of frames at rest.
+
+    Parameters
+    ----------
+    rest_rois : list of ndarray, shape (h, w, 3), uint8
+        BGR crops of frames with the liquid at rest.
+    liquid : ndarray of bool, shape (h, w)
+        Pixels that must be liquid at rest (from the container geometry).
+    background : ndarray of bool, shape (h, w)
+        Pixels that must not be liquid at rest.
+    reference : ndarray of bool, shape (h, w)
+        Backdrop pixels for lighting normalisation.
+    source : str
+        Name used in error messages.
+
+    Returns
+    -------
+    HsvThresholds
+        Hue centre and half-width from the liquid's hue spread (2nd-98th percentile plus
+        a margin), ``s_min`` half way between the background's and the liquid's median
+        saturation, ``v_min`` a quarter of the liquid's 5th-percentile value.
+
+    Raises
+    ------
+    CalibrationError
+        If the masks are empty or the liquid is not distinguishable from the background
+        (no dye, wrong container position in ``setup.yaml``, wrong camera).
+    """
+    cv2 = _cv2()
+    if not rest_rois:
+        msg = f"{source}: no rest frames to calibrate the segmentation"
+        raise CalibrationError(msg)
+    if liquid.sum() < 20 or background.sum() < 20:
+        msg = (
+            f"{source}: the container as placed by setup.yaml covers too few pixels "
+            f"({int(liquid.sum())} liquid, {int(background.sum())} background) in the crop"
+        )
+        raise CalibrationError(msg)
+    probe = LiquidSegmenter(HsvThresholds(90.0, 90.0, 0.0, 0.0, True), (0, 0), reference)
+    hs, ss, vs, sb = [], [], [], []
+    for roi in rest_rois:
+        ref = np.maximum(probe.reference_color(roi), 1.0)
+        norm = cv2.transform(roi, np.diag(REFERENCE_GREY / ref))
+        hsv = cv2.cvtColor(norm, cv2.COLOR_BGR2HSV)
+        hs.append(hsv[..., 0][liquid])
+        ss.append(hsv[..., 1][liquid])
+        vs.append(hsv[..., 2][liquid])
+        sb.append(hsv[..., 1][background])
+    h = np.concatenate(hs).astype(np.float64)
+    s_liq = np.concatenate(ss).astype(np.float64)
+    v_liq = np.concatenate(vs).astype(np.float64)
+    s_bg = np.concatenate(sb).astype(np.float64)
+    # circular hue statistics (OpenCV hue: 180 units per turn)
+    ang = h * (2 * np.pi / 180.0)
+    center = (np.degrees(np.arctan2(np.sin(ang).mean(), np.cos(ang).mean())) / 2.0) % 180.0
+    dev = (h - center + 90.0) % 180.0 - 90.0
+    lo, hi = np.percentile(dev, [2, 98])
+    halfwidth = float(min(90.0, max(abs(lo), abs(hi)) + 10.0))
+    med_liq, med_bg = float(np.median(s_liq)), float(np.median(s_bg))
+    p99_bg = float(np.percentile(s_bg, 99))
+    if med_liq - p99_bg < 30:
+        msg = (
+            f"{source}: the liquid is not distinguishable from the backdrop at rest "
+            f"(median saturation {med_liq:.0f} in the liquid vs 99th percentile "
+            f"{p99_bg:.0f} in the background); is the liquid dyed, and is the container "
+            "where setup.yaml says?"
+        )
+        raise CalibrationError(msg)
+    s_min = max(0.5 * (med_liq + med_bg), p99_bg + 5.0)
+    v_min = 0.25 * float(np.percentile(v_liq, 5))
+    return HsvThresholds(float(center), halfwidth, float(s_min), float(v_min), True)

@@ -1,0 +1,276 @@
+"""Liquid peak height from image edges: wall back-projection + plane fit, and the thesis method.
+
+All geometry is in the **container frame**: origin at the centre of the container bottom,
+z along the container axis (up), x along the marker's x axis made orthogonal to the axis,
+y = z × x. The free surface is modelled as the plane ``z = c + a x + b y``; its highest
+point on the wall of radius R is ``c + R sqrt(a^2 + b^2)`` in the direction ``(a, b)``.
+
+Default method (:func:`fit_planes`): every upper-edge pixel is back-projected onto the
+known container wall. The visible upper edge is the *far* contact line when the camera is
+above the surface plane and the *near* one when it is below; this choice is iterated with
+the fit. The plane is fitted robustly (Huber IRLS with a MAD scale) to the wall points of
+both cameras at once; one camera alone also works.
+
+Thesis method (:func:`triangulate_midpoints`): the highest liquid pixel of each camera, the
+two rays and the midpoint of their common perpendicular. It assumes both cameras see the
+same physical point, which is only true with the cameras at the surface height; the
+distance between the rays is returned as a quality figure.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
+
+__all__ = [
+    "PlaneFit",
+    "fit_planes",
+    "peak_from_planes",
+    "triangulate_midpoints",
+    "wall_intersections",
+]
+
+
+def wall_intersections(
+    origin: npt.ArrayLike, dirs: npt.ArrayLike, radius: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Intersect rays with the infinite cylinder ``x^2 + y^2 = R^2``.
+
+    Parameters
+    ----------
+    origin : array-like, shape (3,)
+        Ray origin (camera centre) in the container frame [m].
+    dirs : array-like, shape (..., 3)
+        Ray directions (need not be unit).
+    radius : float
+        Cylinder radius [m].
+
+    Returns
+    -------
+    near, far : ndarray, shape (..., 3)
+        First and second intersection points [m]; NaN where the ray misses.
+    offset : ndarray, shape (...)
+        Horizontal distance of the ray line from the axis divided by the radius
+        (>= 1: miss; close to 1: grazing, ill-conditioned).
+    """
+    o = np.asarray(origin, dtype=np.float64)
+    d = np.asarray(dirs, dtype=np.float64)
+    dx, dy = d[..., 0], d[..., 1]
+    A = dx * dx + dy * dy
+    B = 2.0 * (o[0] * dx + o[1] * dy)
+    C = o[0] ** 2 + o[1] ** 2 - radius**2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        disc = B * B - 4.0 * A * C
+        sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
+        t0 = (-B - sq) / (2.0 * A)
+        t1 = (-B + sq) / (2.0 * A)
+        # distance of the horizontal line from the axis: |o x d|_z / |d_xy|
+        offset = np.abs(o[0] * dy - o[1] * dx) / np.sqrt(A) / radius
+    near = o + t0[..., None] * d
+    far = o + t1[..., None] * d
+    bad = ~(t0 > 0)
+    near[bad] = np.nan
+    far[bad] = np.nan
+    return near, far, offset
+
+
+@dataclass(frozen=True)
+class PlaneFit:
+    """Robust plane fits ``z = c + a x + b y``, one per frame.
+
+    Attributes
+    ----------
+    coef : ndarray, shape (n, 3)
+        ``(c, a, b)`` per frame [m, -, -]; NaN where too few points.
+    rms : ndarray, shape (n,)
+        Robust RMS residual of the inliers [m].
+    n_points : ndarray, shape (n,)
+        Points used (before weighting).
+    inlier_fraction : ndarray, shape (n,)
+        Fraction of points within 3 robust sigmas.
+    """
+
+    coef: NDArray[np.float64]
+    rms: NDArray[np.float64]
+    n_points: NDArray[np.int64]
+    inlier_fraction: NDArray[np.float64]
+
+
+def _weighted_plane(
+    x: NDArray[np.float64], y: NDArray[np.float64], z: NDArray[np.float64], w: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Batched weighted least squares for z = c + a x + b y; inputs (n, p)."""
+    one = np.ones_like(x)
+    A = np.stack([one, x, y], axis=-1)  # (n, p, 3)
+    Aw = A * w[..., None]
+    M = np.einsum("npi,npj->nij", Aw, A)
+    v = np.einsum("npi,np->ni", Aw, z)
+    M += np.eye(3)[None] * 1e-12
+    out = np.full((x.shape[0], 3), np.nan)
+    ok = np.linalg.cond(M) < 1e10
+    if ok.any():
+        out[ok] = np.linalg.solve(M[ok], v[ok][..., None])[..., 0]
+    return out
+
+
+def fit_planes(
+    cams: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
+    radius: float,
+    *,
+    init: npt.ArrayLike,
+    max_offset: float = 0.92,
+    n_iter: int = 6,
+    huber: float = 1.5,
+    min_scale: float = 2e-4,
+    min_points: int = 8,
+) -> PlaneFit:
+    """Fit the surface plane per frame to upper-edge rays of one or more cameras.
+
+    Parameters
+    ----------
+    cams : list of (origin, dirs)
+        Per camera: its centre, shape (3,), and the edge-pixel ray directions, shape
+        (n_frames, n_cols, 3), in the container frame; NaN rays are ignored.
+    radius : float
+        Container inner radius [m].
+    init : array-like, shape (3,) or (n_frames, 3)
+        Initial ``(c, a, b)`` (e.g. the flat rest surface ``(fill_height, 0, 0)``).
+    max_offset : float
+        Drop rays passing further than this fraction of the radius from the axis
+        (grazing rays near the silhouette are ill-conditioned).
+    n_iter : int
+        Iterations of (near/far choice, Huber IRLS step).
+    huber : float
+        Huber threshold in robust sigmas.
+    min_scale : float
+        Floor of the robust scale [m].
+    min_points : int
+        Frames with fewer valid points get NaN.
+
+    Returns
+    -------
+    PlaneFit
+    """
+    pts = []
+    for origin, dirs in cams:
+        near, far, off = wall_intersections(origin, dirs, radius)
+        keep = off < max_offset
+        near[~keep] = np.nan
+        far[~keep] = np.nan
+        pts.append((np.asarray(origin, float), near, far))
+    n = pts[0][1].shape[0]
+    coef = np.broadcast_to(np.asarray(init, dtype=np.float64), (n, 3)).copy()
+    x = y = z = w = None
+    for _ in range(n_iter):
+        xs, ys, zs = [], [], []
+        for origin, near, far in pts:
+            plane_at_cam = coef[:, 0] + coef[:, 1] * origin[0] + coef[:, 2] * origin[1]
+            above = (origin[2] > plane_at_cam)[:, None, None]
+            sel = np.where(above, far, near)
+            xs.append(sel[..., 0])
+            ys.append(sel[..., 1])
+            zs.append(sel[..., 2])
+        x, y, z = (np.concatenate(v, axis=1) for v in (xs, ys, zs))
+        valid = np.isfinite(z)
+        xv, yv, zv = (np.where(valid, v, 0.0) for v in (x, y, z))
+        pred = coef[:, :1] + coef[:, 1:2] * xv + coef[:, 2:3] * yv
+        r = np.where(valid, zv - np.nan_to_num(pred), np.nan)
+        with np.errstate(all="ignore"):
+            scale = np.maximum(1.4826 * np.nanmedian(np.abs(r), axis=1), min_scale)
+        scale = np.where(np.isfinite(scale), scale, min_scale)
+        u = np.abs(np.nan_to_num(r)) / (huber * scale[:, None])
+        w = np.where(valid, np.where(u <= 1.0, 1.0, 1.0 / np.maximum(u, 1e-12)), 0.0)
+        new = _weighted_plane(xv, yv, zv, w)
+        ok = np.isfinite(new).all(axis=1) & (valid.sum(axis=1) >= min_points)
+        coef[ok] = new[ok]
+        coef[~ok] = np.nan
+        coef_nan = ~np.isfinite(coef).all(axis=1)
+        coef[coef_nan] = np.broadcast_to(np.asarray(init, float), (n, 3))[coef_nan]
+    assert x is not None and y is not None and z is not None
+    valid = np.isfinite(z)
+    xv, yv, zv = (np.where(valid, v, 0.0) for v in (x, y, z))
+    pred = coef[:, :1] + coef[:, 1:2] * xv + coef[:, 2:3] * yv
+    r = np.where(valid, zv - pred, np.nan)
+    with np.errstate(all="ignore"):
+        scale = np.maximum(1.4826 * np.nanmedian(np.abs(r), axis=1), min_scale)
+        inl = valid & (np.abs(np.nan_to_num(r, nan=np.inf)) <= 3 * scale[:, None])
+        n_pts = valid.sum(axis=1)
+        rms = np.sqrt(np.nansum(np.where(inl, r, 0.0) ** 2, axis=1) / np.maximum(inl.sum(1), 1))
+        frac = inl.sum(axis=1) / np.maximum(n_pts, 1)
+    bad = n_pts < min_points
+    coef[bad] = np.nan
+    rms[bad] = np.nan
+    return PlaneFit(coef, rms, n_pts.astype(np.int64), frac)
+
+
+def peak_from_planes(
+    coef: npt.ArrayLike, rest: npt.ArrayLike, radius: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Sloshing height and peak point from plane coefficients.
+
+    Parameters
+    ----------
+    coef : array-like, shape (n, 3)
+        ``(c, a, b)`` per frame.
+    rest : array-like, shape (3,)
+        ``(c0, a0, b0)`` of the rest surface (median over frames at rest).
+    radius : float
+        Container radius [m].
+
+    Returns
+    -------
+    eta : ndarray, shape (n,)
+        ``(c - c0) + R |(a - a0, b - b0)|`` [m].
+    peak : ndarray, shape (n, 3)
+        Peak point on the wall in the container frame [m]: ``R (a, b)/|(a, b)|`` (the
+        tilt relative to rest), ``z = c0 + eta``; x = y = 0 for a flat surface.
+    """
+    cf = np.asarray(coef, dtype=np.float64)
+    r0 = np.asarray(rest, dtype=np.float64)
+    g = cf[:, 1:] - r0[1:]
+    mag = np.hypot(g[:, 0], g[:, 1])
+    eta = (cf[:, 0] - r0[0]) + radius * mag
+    with np.errstate(invalid="ignore", divide="ignore"):
+        dirn = np.where(mag[:, None] > 0, g / mag[:, None], 0.0)
+    peak = np.concatenate([radius * dirn, (r0[0] + eta)[:, None]], axis=1)
+    return eta, peak
+
+
+def triangulate_midpoints(
+    o1: npt.ArrayLike, d1: npt.ArrayLike, o2: npt.ArrayLike, d2: npt.ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Midpoints of the common perpendiculars of ray pairs (thesis §3.3.3).
+
+    Parameters
+    ----------
+    o1, o2 : array-like, shape (3,)
+        Camera centres [m].
+    d1, d2 : array-like, shape (n, 3)
+        Ray directions.
+
+    Returns
+    -------
+    points : ndarray, shape (n, 3)
+        Midpoints [m] (NaN for parallel or NaN rays).
+    gap : ndarray, shape (n,)
+        Distance between the two rays at their closest approach [m].
+    """
+    p1, p2 = np.asarray(o1, float), np.asarray(o2, float)
+    u = np.asarray(d1, float)
+    v = np.asarray(d2, float)
+    w0 = p1 - p2
+    a = np.sum(u * u, -1)
+    b = np.sum(u * v, -1)
+    c = np.sum(v * v, -1)
+    d = np.sum(u * w0, -1)
+    e = np.sum(v * w0, -1)
+    den = a * c - b * b
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.where(den > 1e-15, (b * e - c * d) / den, np.nan)
+        t = np.where(den > 1e-15, (a * e - b * d) / den, np.nan)
+    q1 = p1 + s[:, None] * u
+    q2 = p2 + t[:, None] * v
+    return 0.5 * (q1 + q2), np.linalg.norm(q1 - q2, axis=-1)

@@ -1,0 +1,272 @@
+"""Streaming video and audio access with PyAV (frames are never all held in memory).
+
+Frame times are read from each frame's presentation timestamp (``pts * time_base``) in
+seconds on the file's own timeline; nothing assumes 60 fps (GoPro "60 fps" is often
+60000/1001). Decoding uses FFmpeg frame threads (``thread_type = "AUTO"``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sloshlab._optional import require
+from sloshlab.errors import DataFileError
+
+__all__ = [
+    "AudioTrack",
+    "VideoInfo",
+    "iter_gray_frames",
+    "iter_roi_frames",
+    "probe_video",
+    "read_audio",
+]
+
+
+def _av() -> Any:
+    return require("av", extra="vision", purpose="sloshlab.vision video access")
+
+
+def _open(path: str | Path) -> Any:
+    av = _av()
+    p = Path(path)
+    if not p.is_file():
+        msg = f"video {p} does not exist"
+        raise DataFileError(msg)
+    try:
+        return av.open(str(p))
+    except (av.error.FFmpegError, OSError) as err:
+        msg = f"{p} cannot be opened as a video: {err}"
+        raise DataFileError(msg) from err
+
+
+@dataclass(frozen=True)
+class VideoInfo:
+    """What a video file holds.
+
+    Attributes
+    ----------
+    path : Path
+        The file.
+    width, height : int
+        Frame size [px].
+    fps : float
+        Average frame rate from the stream [Hz] (e.g. 59.94 for 60000/1001).
+    n_frames : int
+        Frame count from the container (0 if unknown).
+    duration : float
+        Stream duration [s] (0 if unknown).
+    has_audio : bool
+        Whether an audio stream exists.
+    audio_rate : int
+        Audio sample rate [Hz] (0 without audio).
+    """
+
+    path: Path
+    width: int
+    height: int
+    fps: float
+    n_frames: int
+    duration: float
+    has_audio: bool
+    audio_rate: int
+
+
+def probe_video(path: str | Path) -> VideoInfo:
+    """Read the stream properties of a video file without decoding it.
+
+    Raises
+    ------
+    DataFileError
+        If the file is missing, unreadable or has no video stream.
+    """
+    with _open(path) as c:
+        if not c.streams.video:
+            msg = f"{path} has no video stream"
+            raise DataFileError(msg)
+        vs = c.streams.video[0]
+        rate = vs.average_rate or vs.guessed_rate or Fraction(0)
+        dur = float(vs.duration * vs.time_base) if vs.duration and vs.time_base else 0.0
+        has_audio = bool(c.streams.audio)
+        ar = int(c.streams.audio[0].rate or 0) if has_audio else 0
+        return VideoInfo(
+            Path(path), int(vs.codec_context.width), int(vs.codec_context.height),
+            float(rate), int(vs.frames or 0), dur, has_audio, ar,
+        )
+
+
+def _plane(frame: Any, i: int, h: int, w: int) -> NDArray[np.uint8]:
+    pl = frame.planes[i]
+    buf = np.frombuffer(pl, np.uint8)
+    return buf[: pl.line_size * h].reshape(h, pl.line_size)[:, :w]
+
+
+def iter_gray_frames(
+    path: str | Path, *, max_frames: int | None = None
+) -> Iterator[tuple[float, NDArray[np.uint8]]]:
+    """Yield ``(t, gray)`` for each frame: time [s] and the luma plane, shape (H, W)."""
+    with _open(path) as c:
+        if not c.streams.video:
+            msg = f"{path} has no video stream"
+            raise DataFileError(msg)
+        vs = c.streams.video[0]
+        vs.thread_type = "AUTO"
+        n = 0
+        for fr in c.decode(vs):
+            if max_frames is not None and n >= max_frames:
+                break
+            t = _frame_time(fr, path, n)
+            if fr.format.name in ("yuv420p", "yuvj420p", "yuv422p", "yuv444p", "nv12"):
+                gray = _plane(fr, 0, fr.height, fr.width).copy()
+            else:
+                gray = fr.to_ndarray(format="gray")
+            yield t, gray
+            n += 1
+
+
+def _frame_time(fr: Any, path: str | Path, n: int) -> float:
+    if fr.pts is None or fr.time_base is None:
+        msg = f"{path}: frame {n} has no timestamp (pts); cannot place it in time"
+        raise DataFileError(msg)
+    return float(fr.pts * fr.time_base)
+
+
+def iter_roi_frames(
+    path: str | Path,
+    roi: tuple[int, int, int, int],
+    *,
+    max_frames: int | None = None,
+) -> Iterator[tuple[float, NDArray[np.uint8]]]:
+    """Yield ``(t, bgr_roi)``: frame time [s] and the BGR pixels of a region.
+
+    Only the region is converted from YUV to BGR (``cv2.COLOR_YUV2BGR_I420``), which is
+    several times cheaper than converting the full 1080p frame.
+
+    Parameters
+    ----------
+    path : str or Path
+        Video file.
+    roi : tuple of int
+        ``(x0, y0, x1, y1)`` [px], half-open; it is enlarged to even coordinates.
+    max_frames : int, optional
+        Stop after this many frames.
+
+    Yields
+    ------
+    t : float
+        Presentation time of the frame [s].
+    bgr : ndarray, shape (y1 - y0, x1 - x0, 3), uint8
+        The region, possibly one pixel larger on each side to reach even coordinates.
+    """
+    cv2 = require("cv2", extra="vision", purpose="sloshlab.vision")
+    x0, y0, x1, y1 = (int(v) for v in roi)
+    x0, y0 = x0 - x0 % 2, y0 - y0 % 2
+    x1, y1 = x1 + x1 % 2, y1 + y1 % 2
+    with _open(path) as c:
+        if not c.streams.video:
+            msg = f"{path} has no video stream"
+            raise DataFileError(msg)
+        vs = c.streams.video[0]
+        vs.thread_type = "AUTO"
+        W, H = vs.codec_context.width, vs.codec_context.height
+        if not (0 <= x0 < x1 <= W and 0 <= y0 < y1 <= H):
+            msg = f"{path}: region {roi} is outside the {W}x{H} frame"
+            raise DataFileError(msg)
+        w, h = x1 - x0, y1 - y0
+        flat = np.empty(h * w * 3 // 2, np.uint8)
+        i420 = flat.reshape(h * 3 // 2, w)
+        y_dst = flat[: h * w].reshape(h, w)
+        u_dst = flat[h * w : h * w * 5 // 4].reshape(h // 2, w // 2)
+        v_dst = flat[h * w * 5 // 4 :].reshape(h // 2, w // 2)
+        n = 0
+        for fr in c.decode(vs):
+            if max_frames is not None and n >= max_frames:
+                break
+            t = _frame_time(fr, path, n)
+            if fr.width != W or fr.height != H:
+                msg = f"{path}: frame {n} is {fr.width}x{fr.height}, the stream is {W}x{H}"
+                raise DataFileError(msg)
+            if fr.format.name in ("yuv420p", "yuvj420p"):
+                y_dst[:] = _plane(fr, 0, H, W)[y0:y1, x0:x1]
+                u_dst[:] = _plane(fr, 1, H // 2, W // 2)[y0 // 2 : y1 // 2, x0 // 2 : x1 // 2]
+                v_dst[:] = _plane(fr, 2, H // 2, W // 2)[y0 // 2 : y1 // 2, x0 // 2 : x1 // 2]
+                bgr = cv2.cvtColor(i420, cv2.COLOR_YUV2BGR_I420)
+            else:
+                bgr = fr.to_ndarray(format="bgr24")[y0:y1, x0:x1].copy()
+            yield t, bgr
+            n += 1
+
+
+@dataclass(frozen=True)
+class AudioTrack:
+    """Mono audio of a video file.
+
+    Attributes
+    ----------
+    samples : ndarray, shape (n,)
+        Mono samples (mean of the channels), float64.
+    fs : int
+        Sample rate [Hz].
+    t0 : float
+        Time of the first sample on the file's timeline [s] (``pts * time_base``).
+    """
+
+    samples: NDArray[np.float64]
+    fs: int
+    t0: float
+
+
+def read_audio(path: str | Path, *, max_duration: float | None = None) -> AudioTrack:
+    """Decode the first audio stream of a video to mono float samples.
+
+    Samples are placed by their packet timestamps, so a gap in the stream becomes
+    silence rather than a time shift.
+
+    Raises
+    ------
+    DataFileError
+        If the file has no audio track or the audio is empty.
+    """
+    with _open(path) as c:
+        if not c.streams.audio:
+            msg = f"{path} has no audio track; audio synchronisation needs one in both videos"
+            raise DataFileError(msg)
+        st = c.streams.audio[0]
+        fs = int(st.rate or 0)
+        chunks: list[NDArray[np.float64]] = []
+        starts: list[int] = []
+        t0: float | None = None
+        for fr in c.decode(st):
+            a = fr.to_ndarray()
+            if a.dtype.kind in "iu":
+                a = a.astype(np.float64) / float(np.iinfo(a.dtype).max)
+            a = np.asarray(a, dtype=np.float64)
+            if fr.format.is_planar:
+                mono = a.mean(axis=0)
+            else:
+                mono = a.reshape(-1, len(fr.layout.channels)).mean(axis=1)
+            fs = int(fr.sample_rate)
+            if fr.pts is not None and fr.time_base is not None:
+                t = float(fr.pts * fr.time_base)
+            else:
+                t = (t0 or 0.0) + sum(len(x) for x in chunks) / fs
+            if t0 is None:
+                t0 = t
+            starts.append(round((t - t0) * fs))
+            chunks.append(mono)
+            if max_duration is not None and (t - t0) > max_duration:
+                break
+    if not chunks or t0 is None or fs <= 0:
+        msg = f"{path}: the audio track is empty"
+        raise DataFileError(msg)
+    n = max(s + len(x) for s, x in zip(starts, chunks, strict=True))
+    out = np.zeros(n)
+    for s, x in zip(starts, chunks, strict=True):
+        out[s : s + len(x)] = x
+    return AudioTrack(out, fs, t0)
