@@ -40,8 +40,12 @@ def main() -> None:
     T = robot.fk(q)
     F = robot.flange_from_opw
 
-    print(f"sloshlab kinematics benchmark: {n} random in-limit poses, Smart SiX, best of {args.repeat}")
-    print(f"numpy {np.__version__}, OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', '-')}")
+    print(
+        f"sloshlab kinematics benchmark: {n} random in-limit poses, Smart SiX, best of {args.repeat}"
+    )
+    print(
+        f"numpy {np.__version__}, OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', '-')}"
+    )
     t_ik = best_of(lambda: _ik_batched(robot, T), args.repeat)
     t_ik_pub = best_of(lambda: robot.ik(T), args.repeat)
     t_fk = best_of(lambda: _fk_batched(robot, q, F), args.repeat)
@@ -60,12 +64,27 @@ def main() -> None:
         from scipy.spatial.transform import RigidTransform
 
         p = robot.opw
-        other = Robot(KinematicModel(a1=p.a1, a2=p.a2, b=p.b, c1=p.c1, c2=p.c2, c3=p.c3, c4=p.c4,
-                                     offsets=(0.0,) * 6, flip_axes=(True, False, True, True, False, True)),
-                      degrees=False)
+        other = Robot(
+            KinematicModel(
+                a1=p.a1,
+                a2=p.a2,
+                b=p.b,
+                c1=p.c1,
+                c2=p.c2,
+                c3=p.c3,
+                c4=p.c4,
+                offsets=(0.0,) * 6,
+                flip_axes=(True, False, True, True, False, True),
+            ),
+            degrees=False,
+        )
         poses = RigidTransform.from_matrix(T @ np.diag([-1.0, -1.0, 1.0, 1.0]))
-        ref["py-opw batch_inverse (1 branch)"] = best_of(lambda: other.batch_inverse(poses), max(1, args.repeat // 2))
-        ref["py-opw batch_forward"] = best_of(lambda: other.batch_forward(q), max(1, args.repeat // 2))
+        ref["py-opw batch_inverse (1 branch)"] = best_of(
+            lambda: other.batch_inverse(poses), max(1, args.repeat // 2)
+        )
+        ref["py-opw batch_forward"] = best_of(
+            lambda: other.batch_forward(q), max(1, args.repeat // 2)
+        )
         rows += list(ref.items())
     except ImportError as err:  # dev dependency
         print(f"py-opw-kinematics not available: {err}")
@@ -74,11 +93,17 @@ def main() -> None:
         print(f"{name:<50} {t * 1e3:10.2f} {t / n * 1e6:14.3f}")
     print("ratios (higher = sloshlab faster):")
     if ref:
-        print(f"  IK: py-opw batch_inverse / sloshlab IK core     = {ref['py-opw batch_inverse (1 branch)'] / t_ik:6.2f}x")
-        print(f"  FK: py-opw batch_forward / sloshlab FK core     = {ref['py-opw batch_forward'] / t_fk:6.2f}x")
+        print(
+            f"  IK: py-opw batch_inverse / sloshlab IK core     = {ref['py-opw batch_inverse (1 branch)'] / t_ik:6.2f}x"
+        )
+        print(
+            f"  FK: py-opw batch_forward / sloshlab FK core     = {ref['py-opw batch_forward'] / t_fk:6.2f}x"
+        )
     print(f"  FK: numpy DH chain / sloshlab FK core           = {t_fk_dh / t_fk:6.2f}x")
-    print(f"targets: IK {t_ik / n * 1e6:.3f} us/pose (target <= 1.0): {'met' if t_ik / n * 1e6 <= 1.0 else 'NOT met'}; "
-          f"FK {t_fk / n * 1e6:.3f} us/pose (target <= 0.2): {'met' if t_fk / n * 1e6 <= 0.2 else 'NOT met'}")
+    print(
+        f"targets: IK {t_ik / n * 1e6:.3f} us/pose (target <= 1.0): {'met' if t_ik / n * 1e6 <= 1.0 else 'NOT met'}; "
+        f"FK {t_fk / n * 1e6:.3f} us/pose (target <= 0.2): {'met' if t_fk / n * 1e6 <= 0.2 else 'NOT met'}"
+    )
 
 
 if __name__ == "__main__":

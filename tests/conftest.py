@@ -23,6 +23,8 @@ def rng() -> np.random.Generator:
 def matrix_dir() -> Path:
     """The lab's MATRIX data set (../shared/data/matrix); fails loudly if absent."""
     if not MATRIX.is_dir():
-        msg = f"lab data not found at {MATRIX}; set SLOSHLAB_SHARED to the shared/ folder"
+        msg = (
+            f"lab data not found at {MATRIX}; set SLOSHLAB_SHARED to the shared/ folder"
+        )
         raise FileNotFoundError(msg)
     return MATRIX

@@ -20,7 +20,13 @@ def test_sincos_matches_libm(limit: float, rng: np.random.Generator) -> None:
 
 def test_sincos_at_quadrant_boundaries() -> None:
     k = np.arange(-40, 41)
-    x = np.concatenate([k * np.pi / 4, np.nextafter(k * np.pi / 4, np.inf), np.nextafter(k * np.pi / 4, -np.inf)])
+    x = np.concatenate(
+        [
+            k * np.pi / 4,
+            np.nextafter(k * np.pi / 4, np.inf),
+            np.nextafter(k * np.pi / 4, -np.inf),
+        ]
+    )
     s, c = sincos(x)
     np.testing.assert_allclose(s, np.sin(x), rtol=0, atol=5e-15)
     np.testing.assert_allclose(c, np.cos(x), rtol=0, atol=5e-15)

@@ -44,7 +44,11 @@ def sincos(x: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.floa
     r -= n * _PIO2_2T
     z = r * r
     s = r + (r * z) * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))))
-    c = 1.0 - 0.5 * z + (z * z) * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6)))))
+    c = (
+        1.0
+        - 0.5 * z
+        + (z * z) * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6)))))
+    )
     # Quadrant k = n mod 4 with float arithmetic only: masks become 0.0/1.0 factors, so
     # each output is one exact product plus an exact zero (np.where and boolean
     # indexing cost 10x more here).

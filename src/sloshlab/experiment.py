@@ -57,7 +57,9 @@ class MotionResult:
         return "PASS" if self.report.ok else "FAIL"
 
 
-def run_demo(out_dir: str | Path, *, robot_name: str = "smartsix") -> list[MotionResult]:
+def run_demo(
+    out_dir: str | Path, *, robot_name: str = "smartsix"
+) -> list[MotionResult]:
     """Run the robot-side planning check of the Chapter-4 test motions.
 
     Parameters
@@ -81,11 +83,19 @@ def run_demo(out_dir: str | Path, *, robot_name: str = "smartsix") -> list[Motio
         start = THESIS_FAMILY_START[family]
         q0 = robot.start_configurations[start]
         ee = read_ee_csv(path)
-        res = MotionResult(name=path.stem, family=family, start=start, n_samples=len(ee.t),
-                           duration=ee.duration, solve_time=0.0)
+        res = MotionResult(
+            name=path.stem,
+            family=family,
+            start=start,
+            n_samples=len(ee.t),
+            duration=ee.duration,
+            solve_time=0.0,
+        )
         t0 = time.perf_counter()
         try:
-            jp = solve_relative_tcp_path(robot, ee.transforms(), q0, tool=tool.flange2tcp, t=ee.t)
+            jp = solve_relative_tcp_path(
+                robot, ee.transforms(), q0, tool=tool.flange2tcp, t=ee.t
+            )
         except IKError as err:
             res.error = str(err)
             res.solve_time = time.perf_counter() - t0
@@ -102,7 +112,9 @@ def run_demo(out_dir: str | Path, *, robot_name: str = "smartsix") -> list[Motio
 
 
 def _write_summary(path: Path, results: list[MotionResult]) -> None:
-    lines = ["motion,family,start,samples,duration_s,status,worst_speed_ratio,min_limit_margin_deg,detail"]
+    lines = [
+        "motion,family,start,samples,duration_s,status,worst_speed_ratio,min_limit_margin_deg,detail"
+    ]
     for r in results:
         if r.report is not None:
             ratio = float(np.max(r.report.max_speed / r.report.speed_limit))
@@ -111,6 +123,8 @@ def _write_summary(path: Path, results: list[MotionResult]) -> None:
         else:
             ratio, margin, detail = float("nan"), float("nan"), r.error
         detail = detail.replace('"', "'")
-        lines.append(f'{r.name},{r.family},{r.start},{r.n_samples},{r.duration:.3f},{r.status},'
-                     f'{ratio:.3f},{margin:.2f},"{detail}"')
+        lines.append(
+            f"{r.name},{r.family},{r.start},{r.n_samples},{r.duration:.3f},{r.status},"
+            f'{ratio:.3f},{margin:.2f},"{detail}"'
+        )
     path.write_text("\n".join(lines) + "\n")

@@ -37,8 +37,12 @@ def rot_x(angle: npt.ArrayLike) -> NDArray[np.float64]:
     c, s = np.cos(a), np.sin(a)
     one, zero = np.ones_like(a), np.zeros_like(a)
     return np.stack(
-        [np.stack([one, zero, zero], -1), np.stack([zero, c, -s], -1),
-         np.stack([zero, s, c], -1)], -2
+        [
+            np.stack([one, zero, zero], -1),
+            np.stack([zero, c, -s], -1),
+            np.stack([zero, s, c], -1),
+        ],
+        -2,
     )
 
 
@@ -48,8 +52,12 @@ def rot_y(angle: npt.ArrayLike) -> NDArray[np.float64]:
     c, s = np.cos(a), np.sin(a)
     one, zero = np.ones_like(a), np.zeros_like(a)
     return np.stack(
-        [np.stack([c, zero, s], -1), np.stack([zero, one, zero], -1),
-         np.stack([-s, zero, c], -1)], -2
+        [
+            np.stack([c, zero, s], -1),
+            np.stack([zero, one, zero], -1),
+            np.stack([-s, zero, c], -1),
+        ],
+        -2,
     )
 
 
@@ -59,14 +67,16 @@ def rot_z(angle: npt.ArrayLike) -> NDArray[np.float64]:
     c, s = np.cos(a), np.sin(a)
     one, zero = np.ones_like(a), np.zeros_like(a)
     return np.stack(
-        [np.stack([c, -s, zero], -1), np.stack([s, c, zero], -1),
-         np.stack([zero, zero, one], -1)], -2
+        [
+            np.stack([c, -s, zero], -1),
+            np.stack([s, c, zero], -1),
+            np.stack([zero, zero, one], -1),
+        ],
+        -2,
     )
 
 
-def transform_from(
-    R: npt.ArrayLike, p: npt.ArrayLike
-) -> NDArray[np.float64]:
+def transform_from(R: npt.ArrayLike, p: npt.ArrayLike) -> NDArray[np.float64]:
     """Build homogeneous transforms from rotations ``(..., 3, 3)`` and positions ``(..., 3)`` [m]."""
     R_arr = np.asarray(R, dtype=np.float64)
     p_arr = np.asarray(p, dtype=np.float64)
@@ -85,7 +95,9 @@ def invert_transforms(T: npt.ArrayLike) -> NDArray[np.float64]:
     return transform_from(Rt, -np.einsum("...ij,...j->...i", Rt, T_arr[..., :3, 3]))
 
 
-def matrix_from_quat(quat: npt.ArrayLike, *, strict: bool = True) -> NDArray[np.float64]:
+def matrix_from_quat(
+    quat: npt.ArrayLike, *, strict: bool = True
+) -> NDArray[np.float64]:
     """Rotation matrices ``(..., 3, 3)`` from unit quaternions ``(..., 4)`` ``(x, y, z, w)``.
 
     Quaternions within the validation tolerance of unit norm are normalised first.
@@ -114,7 +126,7 @@ def quat_from_matrix(R: npt.ArrayLike) -> NDArray[np.float64]:
     flat = R_arr.reshape(-1, 3, 3)
     q = Rotation.from_matrix(flat).as_quat()
     q = np.where(q[:, 3:4] < 0, -q, q)
-    return q.reshape(*R_arr.shape[:-2], 4)
+    return np.asarray(q.reshape(*R_arr.shape[:-2], 4), dtype=np.float64)
 
 
 def transforms_from_pose_vectors(
@@ -133,7 +145,9 @@ def transforms_from_pose_vectors(
 def pose_vectors_from_transforms(T: npt.ArrayLike) -> NDArray[np.float64]:
     """Pose vectors ``(..., 7)`` = ``(x, y, z, qx, qy, qz, qw)`` from transforms ``(..., 4, 4)``."""
     T_arr = check_transforms(T)
-    return np.concatenate([T_arr[..., :3, 3], quat_from_matrix(T_arr[..., :3, :3])], axis=-1)
+    return np.concatenate(
+        [T_arr[..., :3, 3], quat_from_matrix(T_arr[..., :3, :3])], axis=-1
+    )
 
 
 def quat_wxyz_from_xyzw(quat: npt.ArrayLike) -> NDArray[np.float64]:

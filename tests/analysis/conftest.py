@@ -19,21 +19,33 @@ ZETA = 0.005
 
 
 def oscillator_series(
-    *, duration: float = 2.0, idle: float = 1.0, rest: float = 5.0, peak: float = 0.02,
-    fs: float = 500.0, name: str = "L2",
+    *,
+    duration: float = 2.0,
+    idle: float = 1.0,
+    rest: float = 5.0,
+    peak: float = 0.02,
+    fs: float = 500.0,
+    name: str = "L2",
 ) -> Series:
-    """|eta| of a mode driven by a cycloidal 0.5 m move of ``duration`` after ``idle``."""
+    """|eta| of a mode driven by a cycloidal 0.5 m move after ``idle`` seconds."""
     t = np.arange(0.0, idle + duration + rest, 1.0 / fs)
     u = np.clip((t - idle) / duration, 0.0, 1.0)
-    acc = np.where((u > 0) & (u < 1), 0.5 * 2 * np.pi / duration**2 * np.sin(2 * np.pi * u), 0)
+    acc = np.where(
+        (u > 0) & (u < 1), 0.5 * 2 * np.pi / duration**2 * np.sin(2 * np.pi * u), 0
+    )
     _, x, _ = lsim(([-1.0], [1.0, 2 * ZETA * OMEGA, OMEGA**2]), acc, t)
     eta = np.abs(x)
     return Series(t, eta * peak / eta.max(), name)
 
 
 def camera_copy(
-    model: Series, shift: float, rng: np.random.Generator, *, fps: float = 60.0,
-    noise: float = 0.5e-3, duration: float = 20.0,
+    model: Series,
+    shift: float,
+    rng: np.random.Generator,
+    *,
+    fps: float = 60.0,
+    noise: float = 0.5e-3,
+    duration: float = 20.0,
 ) -> Series:
     """The model seen by a camera: resampled at ``fps``, shifted, noisy, |.|-ed."""
     t = np.arange(0.0, duration, 1.0 / fps)

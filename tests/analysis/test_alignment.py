@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import camera_copy, oscillator_series
 
+from conftest import camera_copy, oscillator_series
 from sloshlab.analysis import (
     AlignmentError,
     Series,
@@ -31,14 +31,19 @@ def test_thesis_peak_window_hand_computed() -> None:
     # window length N_M / f_sM = 3000 / 500 = 6 s -> 360 frames.
     assert thesis_peak_window(600, 1000, 3000, 60.0, 500.0) == (480, 840)
     # the lab's manual offset Δ moves both ends
-    assert thesis_peak_window(600, 1000, 3000, 60.0, 500.0, delta_frames=-5) == (475, 835)
+    assert thesis_peak_window(600, 1000, 3000, 60.0, 500.0, delta_frames=-5) == (
+        475,
+        835,
+    )
     # 59.94 fps: 2 s = 119.88 frames -> rounds to 120; 6 s = 359.64 -> 360
     assert thesis_peak_window(600, 1000, 3000, 59.94, 500.0) == (480, 840)
     with pytest.raises(ConfigError, match="sampling rates"):
         thesis_peak_window(600, 1000, 3000, 0.0, 500.0)
 
 
-def test_xcorr_recovers_known_shift_on_noisy_resampled_copy(rng: np.random.Generator) -> None:
+def test_xcorr_recovers_known_shift_on_noisy_resampled_copy(
+    rng: np.random.Generator,
+) -> None:
     """Issue 6: <= 2 ms, while the thesis' peak alignment is off by far more."""
     model = oscillator_series(duration=1.0)
     err_x, err_p = [], []
@@ -87,7 +92,9 @@ def test_peak_alignment_of_single_peak() -> None:
     assert shifted.shift == pytest.approx(al.shift + 2 / 60, abs=1e-9)
 
 
-def test_shift_bounds_and_runner_up(model_series: Series, rng: np.random.Generator) -> None:
+def test_shift_bounds_and_runner_up(
+    model_series: Series, rng: np.random.Generator
+) -> None:
     meas = camera_copy(model_series, 4.0, rng, noise=NOISE)
     best = align_xcorr(meas, model_series)
     assert best.runner_up is not None and best.runner_up_corr is not None
@@ -116,7 +123,9 @@ def test_manual_and_dispatch(model_series: Series, rng: np.random.Generator) -> 
         align_manual(meas, model_series, float("nan"))
 
 
-def test_no_overlap_is_a_clear_error(model_series: Series, rng: np.random.Generator) -> None:
+def test_no_overlap_is_a_clear_error(
+    model_series: Series, rng: np.random.Generator
+) -> None:
     meas = camera_copy(model_series, 4.0, rng, noise=NOISE)
     with pytest.raises(AlignmentError, match="do not overlap"):
         align_manual(meas, model_series, 100.0)

@@ -71,7 +71,7 @@ def test_score_on_camera_clock() -> None:
     assert sc.n == int(np.sum((t >= 2.0) & (t <= t_model[-1] + 2.0)))
     # a window restricts the scored samples (model time 1-3 s = camera 3-5 s)
     sub = score(meas, model, 2.0, window=(1.0, 3.0))
-    assert 3.0 - 1e-9 <= sub.window[0] and sub.window[1] <= 5.0 + 1e-9
+    assert sub.window[0] >= 3.0 - 1e-9 and sub.window[1] <= 5.0 + 1e-9
     assert sub.residual_mae is None and sub.sigma_r_pct is None
     with pytest.raises(ConfigError, match="window end"):
         score(meas, model, 2.0, window=(3.0, 1.0))

@@ -27,7 +27,9 @@ def _models_from(meas: Series, shift: float) -> list[Series]:
 def test_compare_scores_known_errors(matrix_dir: Path) -> None:
     meas = read_series_csv(matrix_dir / MEAS)
     exact, high = _models_from(meas, 6.0)
-    comp = compare(meas, [exact, high], motion=(1.0, 3.8), name="TRD_3D_0.3m_2.8s_270deg")
+    comp = compare(
+        meas, [exact, high], motion=(1.0, 3.8), name="TRD_3D_0.3m_2.8s_270deg"
+    )
     assert comp.family == "TranslRotDec"
     r_exact, r_high = comp.results
     assert abs(r_exact.alignment.shift - 6.0) < 1e-3
@@ -82,17 +84,25 @@ def test_report_files(matrix_dir: Path, tmp_path: Path) -> None:
     assert re.search(r"\| Model P2 \| E% = (19\.[5-9]|20\.[0-4])\d, E_mm = ", md)
     assert "figures/TRD_3D.png" in md
     page = files.html.read_text()
-    assert page.startswith("<!DOCTYPE html>") and '<img src="figures/TRD_3D.png"' in page
+    assert (
+        page.startswith("<!DOCTYPE html>") and '<img src="figures/TRD_3D.png"' in page
+    )
     assert "<td>Model L2</td>" in page
 
 
 def test_report_over_several_motions(matrix_dir: Path, tmp_path: Path) -> None:
     comps = []
     for name in ("TRD_3D_0.3m_2.8s_270deg", "LE_2D_0m_5s_900deg"):
-        meas = read_series_csv(matrix_dir / f"measured/video_sloshing_2024/{name}_eta.csv")
+        meas = read_series_csv(
+            matrix_dir / f"measured/video_sloshing_2024/{name}_eta.csv"
+        )
         comps.append(compare(meas, _models_from(meas, 5.0), name=name))
-    files = write_report(comps, tmp_path, figures=False,
-                         failures=[("LE_2D_0m_5s_900deg", "PZY", "diverged")])
+    files = write_report(
+        comps,
+        tmp_path,
+        figures=False,
+        failures=[("LE_2D_0m_5s_900deg", "PZY", "diverged")],
+    )
     with files.summary.open() as fh:
         rows = list(csv.DictReader(fh))
     assert list(rows[0].keys()) == [*SUMMARY_COLUMNS, "motion", "family"]
@@ -114,7 +124,10 @@ def test_measured_repair_is_reported(matrix_dir: Path, tmp_path: Path) -> None:
     assert meas.repair is not None and meas.repair.n_interpolated == 3
     comp = compare(meas, _models_from(meas, 6.0)[:1], name="holey")
     files = write_report([comp], tmp_path / "rep", figures=False)
-    assert "Measured series repaired: interpolated 3 sample(s)" in files.markdown.read_text()
+    assert (
+        "Measured series repaired: interpolated 3 sample(s)"
+        in files.markdown.read_text()
+    )
     with files.metrics.open() as fh:
         assert "interpolated 3" in next(csv.DictReader(fh))["measured_repair"]
 
@@ -126,5 +139,9 @@ def test_families_and_groups() -> None:
     assert motion_family("TILTING_tempo_1.3[s]_angolo_0.5236[rad]") == "Tilting"
     assert motion_family("y_2D_0m_0.8s") == "Other"
     assert [model_group(m) for m in ("P1", "PZY", "L1", "NLtilt", "multimode")] == [
-        "pendulum", "pendulum", "SMD", "SMD", "SMD",
+        "pendulum",
+        "pendulum",
+        "SMD",
+        "SMD",
+        "SMD",
     ]

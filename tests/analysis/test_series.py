@@ -34,8 +34,12 @@ def test_reads_lab_measurement_in_si(matrix_dir: Path) -> None:
     assert s.t.size == len(raw) == 1969
     assert s.eta.max() * 1e3 == pytest.approx(25.69, abs=0.005)
     assert s.eta.min() * 1e3 == pytest.approx(-5.96, abs=0.005)
-    np.testing.assert_allclose(s.eta, [float(r["eta_mm"]) * 1e-3 for r in raw], rtol=0, atol=0)
-    np.testing.assert_allclose(s.t, [float(r["t_frame_over_60_s"]) for r in raw], atol=1e-6)
+    np.testing.assert_allclose(
+        s.eta, [float(r["eta_mm"]) * 1e-3 for r in raw], rtol=0, atol=0
+    )
+    np.testing.assert_allclose(
+        s.t, [float(r["t_frame_over_60_s"]) for r in raw], atol=1e-6
+    )
     assert s.repair is None and s.name == path.stem
     # a 59.94 fps clock from the frame column
     s2 = read_series_csv(path, fps=59.94)
@@ -53,7 +57,9 @@ def test_roundtrip(tmp_path: Path, rng: np.random.Generator) -> None:
 
 def test_mm_and_m_columns_agree(tmp_path: Path) -> None:
     a = read_series_csv(_write(tmp_path / "a.csv", "t_s,eta_mm", ["0,1.5", "0.1,2.5"]))
-    b = read_series_csv(_write(tmp_path / "b.csv", "t_s,eta_m", ["0,0.0015", "0.1,0.0025"]))
+    b = read_series_csv(
+        _write(tmp_path / "b.csv", "t_s,eta_m", ["0,0.0015", "0.1,0.0025"])
+    )
     np.testing.assert_allclose(a.eta, b.eta, rtol=1e-12, atol=0)
 
 
@@ -61,7 +67,7 @@ def test_repair_interpolates_and_reports() -> None:
     t = np.arange(10) * 0.1
     eta = np.array([np.nan, 1.0, 2.0, np.nan, np.nan, 5.0, 6.0, 7.0, 8.0, np.nan])
     t2, e2, rep = repair_gaps(t, eta, max_gap=0.31)
-    # hand-computed: the hole at 0.3-0.4 s lies on the line through (0.2, 2) and (0.5, 5)
+    # hand-computed: the 0.3-0.4 s hole lies on the line through (0.2, 2) and (0.5, 5)
     np.testing.assert_allclose(e2, [1, 2, 3, 4, 5, 6, 7, 8], rtol=0, atol=1e-12)
     np.testing.assert_allclose(t2, t[1:9], rtol=0, atol=0)
     assert rep.filled == ((0.30000000000000004, 0.4, 2),)
@@ -121,10 +127,14 @@ def test_csv_with_nan_is_repaired_or_refused(tmp_path: Path) -> None:
         ("t_s,eta_a_mm,eta_b_mm", ["0,1,1", "1,2,2"], "several height columns"),
     ],
 )
-def test_bad_files(tmp_path: Path, header: str, rows: list[str], match: str | None) -> None:
+def test_bad_files(
+    tmp_path: Path, header: str, rows: list[str], match: str | None
+) -> None:
     path = _write(tmp_path / "bad.csv", header, rows)
     if match is None:
-        assert read_series_csv(path).eta[1] == pytest.approx(2e-3)  # eta_mm is preferred
+        assert read_series_csv(path).eta[1] == pytest.approx(
+            2e-3
+        )  # eta_mm is preferred
         return
     with pytest.raises(DataFileError, match=match):
         read_series_csv(path)
@@ -159,4 +169,6 @@ def test_unit_consistency() -> None:
     with pytest.warns(UserWarning, match="units look inconsistent"):
         check_unit_consistency(meas, model_mm, strict=False)
     check_unit_consistency(meas, Series(t, 1.3 * meas.eta, "P1"))  # a model error, fine
-    check_unit_consistency(meas, Series(t, np.zeros_like(t), "zero"))  # flat: no verdict
+    check_unit_consistency(
+        meas, Series(t, np.zeros_like(t), "zero")
+    )  # flat: no verdict

@@ -20,7 +20,9 @@ def test_speed_limit_with_safety_factor_two() -> None:
     assert not rep.ok
     assert rep.max_speed[0] == pytest.approx(1.3)
     assert rep.speed_limit[0] == pytest.approx(140 * np.pi / 180 / 2)
-    assert rep.failures[0].startswith("joint 1 speed 1.300 rad/s at sample 5 (t = 0.500 s) exceeds v_max/2 = 1.222")
+    assert rep.failures[0].startswith(
+        "joint 1 speed 1.300 rad/s at sample 5 (t = 0.500 s) exceeds v_max/2 = 1.222"
+    )
     # A looser safety factor accepts 1.3 rad/s.
     assert check_joint_trajectory(robot, t, q, safety_factor=1.5).ok
     steps[4] = 0.12
@@ -35,16 +37,24 @@ def test_position_limits_and_margins() -> None:
     q[:, 2] = [-0.1, 0.0, 0.05]  # J3 range [-170, 0] deg
     rep = check_joint_trajectory(robot, t, q)
     assert rep.min_margin[2] == pytest.approx(-0.05)
-    assert any("joint 3 leaves its limits at sample 2 (t = 2.000 s)" in f for f in rep.failures)
+    assert any(
+        "joint 3 leaves its limits at sample 2 (t = 2.000 s)" in f for f in rep.failures
+    )
 
 
 def test_acceleration_is_a_warning_by_default() -> None:
     robot = get_robot("smartsix")
     t = np.arange(5) * 0.01
     q = np.zeros((5, 6))
-    q[2:, 0] = 0.001 * np.arange(1, 4)  # velocity 0 -> 0.1 rad/s in 10 ms: 10 rad/s^2 > 6.5
+    q[2:, 0] = 0.001 * np.arange(
+        1, 4
+    )  # velocity 0 -> 0.1 rad/s in 10 ms: 10 rad/s^2 > 6.5
     rep = check_joint_trajectory(robot, t, q)
-    assert rep.ok and rep.warnings and "joint 1 acceleration 10.00 rad/s^2" in rep.warnings[0]
+    assert (
+        rep.ok
+        and rep.warnings
+        and "joint 1 acceleration 10.00 rad/s^2" in rep.warnings[0]
+    )
     rep = check_joint_trajectory(robot, t, q, acceleration="fail")
     assert not rep.ok
     assert check_joint_trajectory(robot, t, q, acceleration="off").max_accel is None

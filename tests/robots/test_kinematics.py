@@ -20,7 +20,9 @@ def _angle_diff(a, b):
 
 
 @pytest.mark.parametrize("name", ROBOTS)
-def test_round_trip_thousands_of_configurations(name: str, rng: np.random.Generator) -> None:
+def test_round_trip_thousands_of_configurations(
+    name: str, rng: np.random.Generator
+) -> None:
     robot = get_robot(name)
     q = rng.uniform(robot.joint_limits[:, 0], robot.joint_limits[:, 1], size=(5000, 6))
     T = robot.fk(q)
@@ -52,7 +54,9 @@ def test_fk_of_ik_is_identity_property(u: list[float], name: str) -> None:
     T = robot.fk(q)
     qb, valid = ik(robot, T)
     assert valid.any()
-    assert_allclose(robot.fk(qb[valid]), np.broadcast_to(T, (int(valid.sum()), 4, 4)), atol=ATOL_POS)
+    assert_allclose(
+        robot.fk(qb[valid]), np.broadcast_to(T, (int(valid.sum()), 4, 4)), atol=ATOL_POS
+    )
 
 
 def test_batch_dimensions_are_kept(rng: np.random.Generator) -> None:
@@ -104,11 +108,16 @@ def test_unreachable_pose_has_no_valid_branch() -> None:
 
 def test_bad_inputs_raise_shape_errors() -> None:
     robot = get_robot("smartsix")
-    with pytest.raises(ShapeError, match=r"Expected joint array with shape \(..., 6\), got shape \(2, 7\)"):
+    with pytest.raises(
+        ShapeError,
+        match=r"Expected joint array with shape \(..., 6\), got shape \(2, 7\)",
+    ):
         robot.fk(np.zeros((2, 7)))
     with pytest.raises(ShapeError, match="non-finite value nan at index \\(3,\\)"):
         robot.fk([0, 0, 0, np.nan, 0, 0])
-    with pytest.raises(ShapeError, match=r"Expected transform with shape \(..., 4, 4\)"):
+    with pytest.raises(
+        ShapeError, match=r"Expected transform with shape \(..., 4, 4\)"
+    ):
         robot.ik(np.eye(3))
     T = np.eye(4)
     T[0, 0] = 2.0

@@ -13,7 +13,9 @@ from sloshlab.robots.path import solve_relative_tcp_path
 from tests._tolerances import ATOL_ANG, ATOL_POS
 
 
-def test_select_branch_returns_reference_when_reachable(rng: np.random.Generator) -> None:
+def test_select_branch_returns_reference_when_reachable(
+    rng: np.random.Generator,
+) -> None:
     robot = get_robot("smartsix")
     q = rng.uniform(robot.joint_limits[:, 0], robot.joint_limits[:, 1], size=(500, 6))
     qb, valid = robot.ik(robot.fk(q))
@@ -54,10 +56,16 @@ def test_path_crosses_wrist_singularity_without_jump() -> None:
     n = 801
     t = np.arange(n) * 0.002
     s = np.linspace(0.0, 1.0, n)
-    q = np.column_stack([
-        0.2 + 0.1 * s, -0.2 + 0.1 * s, -1.6 + 0.2 * s,
-        np.full(n, 0.3), -0.3 + 0.6 * s, 0.1 + 0.4 * s,
-    ])
+    q = np.column_stack(
+        [
+            0.2 + 0.1 * s,
+            -0.2 + 0.1 * s,
+            -1.6 + 0.2 * s,
+            np.full(n, 0.3),
+            -0.3 + 0.6 * s,
+            0.1 + 0.4 * s,
+        ]
+    )
     q[n // 2, 4] = 0.0  # exactly singular at the middle sample
     path = solve_path(robot, robot.fk(q), q[0], t=t)
     assert_allclose(robot.fk(path.q), robot.fk(q), atol=ATOL_POS)
@@ -72,9 +80,13 @@ def test_path_keeps_multi_turn_joint_unwrapped() -> None:
     robot = get_robot("smartsix")
     q0 = robot.start_configurations["lemniscate"]
     n = 1001
-    yaw = np.linspace(0.0, 2.5 * 2 * np.pi, n)  # 900 deg about the vertical container axis
+    yaw = np.linspace(
+        0.0, 2.5 * 2 * np.pi, n
+    )  # 900 deg about the vertical container axis
     start = robot.fk(q0)
-    T = transform_from(start[:3, :3] @ rot_z(yaw), np.broadcast_to(start[:3, 3], (n, 3)))
+    T = transform_from(
+        start[:3, :3] @ rot_z(yaw), np.broadcast_to(start[:3, 3], (n, 3))
+    )
     path = solve_path(robot, T, q0, t=np.arange(n) * 0.01)
     # Flange z is vertical: the yaw is taken by J6 alone, continuously, beyond +-pi.
     assert np.abs(np.diff(path.q[:, 5])).max() < 0.02
@@ -86,7 +98,9 @@ def test_unreachable_sample_names_index_and_time() -> None:
     q0 = robot.start_configurations["rotdec"]
     T = np.repeat(robot.fk(q0)[None], 5, axis=0)
     T[3, :3, 3] = [5.0, 0.0, 1.0]
-    with pytest.raises(IKError, match=r"sample 3 \(t = 0\.006 s\): pose is out of the arm's reach") as info:
+    with pytest.raises(
+        IKError, match=r"sample 3 \(t = 0\.006 s\): pose is out of the arm's reach"
+    ) as info:
         solve_path(robot, T, q0)
     assert info.value.index == 3 and info.value.reason == "unreachable"
     assert info.value.time == pytest.approx(0.006)
@@ -96,10 +110,14 @@ def test_sample_outside_limits_is_refused() -> None:
     robot = get_robot("smartsix")
     q = np.array([0.0, 0.0, -1.5, 0.0, 2.2, 0.0])
     q_bad = q.copy()
-    q_bad[4] = 2.4  # 137.5 deg: outside J5's +-130 deg on both wrists; the back-shoulder
+    q_bad[4] = (
+        2.4  # 137.5 deg: outside J5's +-130 deg on both wrists; the back-shoulder
+    )
     # branches need q1 = 180 deg, outside +-170 deg
     T = robot.fk(np.array([q, q_bad]))
-    with pytest.raises(IKError, match="sample 1 .*every IK branch leaves the joint limits") as info:
+    with pytest.raises(
+        IKError, match="sample 1 .*every IK branch leaves the joint limits"
+    ) as info:
         solve_path(robot, T, q, t=[0.0, 10.0])
     assert info.value.reason == "limits"
 
@@ -108,7 +126,10 @@ def test_jump_is_refused() -> None:
     robot = get_robot("smartsix")
     q0 = robot.start_configurations["tilting"]
     q1 = q0 + np.array([0.3, 0, 0, 0, 0, 0])
-    with pytest.raises(IKError, match=r"sample 1 \(t = 0\.002 s\): the path would jump: joint 1 must move 0\.3000 rad") as info:
+    with pytest.raises(
+        IKError,
+        match=r"sample 1 \(t = 0\.002 s\): the path would jump: joint 1 must move 0\.3000 rad",
+    ) as info:
         solve_path(robot, robot.fk(np.array([q0, q1])), q0)
     assert info.value.reason == "jump"
 
@@ -130,7 +151,11 @@ def test_relative_path_from_lab_file_reproduces_lab_joints(matrix_dir) -> None:
     robot = get_robot("smartsix")
     folder = matrix_dir / "motions" / "thesis_families"
     ee = read_ee_csv(folder / "ee" / "TILTING_tempo_1.5[s]_angolo_0.7854[rad].csv")
-    lab = read_joint_csv(folder / "joint" / "joints_TILTING_tempo_1.5[s]_angolo_0.7854[rad].csv")
+    lab = read_joint_csv(
+        folder / "joint" / "joints_TILTING_tempo_1.5[s]_angolo_0.7854[rad].csv"
+    )
     tool = Tool.from_offset((0, 0, 0.08))
-    path = solve_relative_tcp_path(robot, ee.transforms(), lab.q[0], tool=tool.flange2tcp, t=ee.t)
+    path = solve_relative_tcp_path(
+        robot, ee.transforms(), lab.q[0], tool=tool.flange2tcp, t=ee.t
+    )
     assert_allclose(path.q, lab.q, atol=1e-3)

@@ -86,8 +86,8 @@ def peak_error_pct(eta_model: npt.ArrayLike, eta_measured: npt.ArrayLike) -> flo
 
     Examples
     --------
-    >>> peak_error_pct([0.0, 0.011, 0.002], [0.0, 0.010])
-    10.000000000000009
+    >>> round(peak_error_pct([0.0, 0.011, 0.002], [0.0, 0.010]), 9)
+    10.0
     """
     m = np.asarray(eta_model, dtype=np.float64)
     e = np.asarray(eta_measured, dtype=np.float64)
@@ -171,11 +171,12 @@ def sigma_r_pct(
 
     Examples
     --------
-    Model twice the measurement after Te, measurement 1 everywhere:
+    Measurement 1 everywhere; the model rises from 1 at Te = 1 s to 2 at 2 s and stays
+    there, so its residual integral is 3.5 against 2 over 2 s:
 
     >>> t = [0.0, 1.0, 2.0, 3.0]
     >>> sigma_r_pct(t, [1, 1, 2, 2], [1] * 4, motion_start=0.0, motion_end=1.0)
-    100.0
+    75.0
     """
     m, e = _pair(eta_model, eta_measured)
     tt = np.asarray(t, dtype=np.float64)

@@ -30,6 +30,8 @@ def parse_vector(text: str, n: int, *, name: str, scale: float = 1.0) -> list[fl
 def add_robot_argument(parser: argparse.ArgumentParser) -> None:
     """Add ``--robot {smartsix,racer5}``."""
     parser.add_argument(
-        "--robot", default="smartsix", choices=["smartsix", "racer5"],
+        "--robot",
+        default="smartsix",
+        choices=["smartsix", "racer5"],
         help="robot model (default: smartsix)",
     )

@@ -17,7 +17,12 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
             "joint CSVs, with a summary table."
         ),
     )
-    p.add_argument("-o", "--output", default="demo-output", help="output folder (default: demo-output)")
+    p.add_argument(
+        "-o",
+        "--output",
+        default="demo-output",
+        help="output folder (default: demo-output)",
+    )
     p.set_defaults(func=_run)
 
 
@@ -30,19 +35,29 @@ def _run(args: argparse.Namespace) -> int:
 
     t0 = time.perf_counter()
     results = run_demo(args.output)
-    print("sloshlab demo: robot-side planning check of the thesis Chapter-4 test motions "
-          "on the Comau Smart SiX (tool: container TCP 80 mm along flange z)")
-    print(f"{'motion':<52} {'family':<13} {'dur[s]':>6} {'status':>6} {'v/(vmax/2)':>10}  worst offender")
+    print(
+        "sloshlab demo: robot-side planning check of the thesis Chapter-4 test motions "
+        "on the Comau Smart SiX (tool: container TCP 80 mm along flange z)"
+    )
+    print(
+        f"{'motion':<52} {'family':<13} {'dur[s]':>6} {'status':>6} {'v/(vmax/2)':>10}  worst offender"
+    )
     for r in results:
         if r.report is not None:
             ratio = float(np.max(r.report.max_speed / r.report.speed_limit))
             worst = r.report.failures[0] if r.report.failures else "-"
         else:
             ratio, worst = float("nan"), r.error
-        print(f"{r.name:<52} {r.family:<13} {r.duration:6.2f} {r.status:>6} {ratio:10.2f}  {worst[:90]}")
+        print(
+            f"{r.name:<52} {r.family:<13} {r.duration:6.2f} {r.status:>6} {ratio:10.2f}  {worst[:90]}"
+        )
     n_pass = sum(r.status == "PASS" for r in results)
-    print(f"{n_pass}/{len(results)} motions pass every check; joint CSVs and summary.csv in "
-          f"{args.output}/ ({time.perf_counter() - t0:.1f} s)")
-    print("Not part of this demo yet: sloshing prediction, simulated execution, camera "
-          "rendering and measurement.")
+    print(
+        f"{n_pass}/{len(results)} motions pass every check; joint CSVs and summary.csv in "
+        f"{args.output}/ ({time.perf_counter() - t0:.1f} s)"
+    )
+    print(
+        "Not part of this demo yet: sloshing prediction, simulated execution, camera "
+        "rendering and measurement."
+    )
     return 0

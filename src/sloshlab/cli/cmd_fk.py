@@ -22,12 +22,19 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     add_robot_argument(p)
     src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--q", help="one configuration, 6 comma-separated joint angles [rad]")
+    src.add_argument(
+        "--q", help="one configuration, 6 comma-separated joint angles [rad]"
+    )
     src.add_argument("--joints", metavar="CSV", help="joint trajectory CSV [rad]")
     p.add_argument("--deg", action="store_true", help="--q is in degrees")
-    p.add_argument("--tool", default="0,0,0", help="TCP offset in the flange frame x,y,z [m]")
-    p.add_argument("--relative", action="store_true",
-                   help="with --joints: write poses relative to the first one (lab convention)")
+    p.add_argument(
+        "--tool", default="0,0,0", help="TCP offset in the flange frame x,y,z [m]"
+    )
+    p.add_argument(
+        "--relative",
+        action="store_true",
+        help="with --joints: write poses relative to the first one (lab convention)",
+    )
     p.add_argument("-o", "--output", help="with --joints: EE CSV to write")
     p.set_defaults(func=_run)
 
@@ -43,7 +50,11 @@ def _run(args: argparse.Namespace) -> int:
     robot = get_robot(args.robot)
     tool = Tool.from_offset(parse_vector(args.tool, 3, name="--tool"))
     if args.q is not None:
-        q = np.array(parse_vector(args.q, 6, name="--q", scale=math.pi / 180 if args.deg else 1.0))
+        q = np.array(
+            parse_vector(
+                args.q, 6, name="--q", scale=math.pi / 180 if args.deg else 1.0
+            )
+        )
         T = robot.fk(q, tool=tool)
         pose = pose_vectors_from_transforms(T)
         from scipy.spatial.transform import Rotation

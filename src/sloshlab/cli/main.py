@@ -30,13 +30,19 @@ def build_parser() -> argparse.ArgumentParser:
             "arm, predict sloshing, execute, measure from video and compare."
         ),
     )
-    parser.add_argument("--version", action="version", version=f"sloshlab {sloshlab.__version__}")
-    parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    parser.add_argument(
+        "--version", action="version", version=f"sloshlab {sloshlab.__version__}"
+    )
+    parser.add_argument(
+        "--debug", action="store_true", help="show tracebacks on errors"
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     import sloshlab.cli as cli_pkg
 
     names = sorted(
-        m.name for m in pkgutil.iter_modules(cli_pkg.__path__) if m.name.startswith("cmd_")
+        m.name
+        for m in pkgutil.iter_modules(cli_pkg.__path__)
+        if m.name.startswith("cmd_")
     )
     for name in names:
         module = importlib.import_module(f"sloshlab.cli.{name}")

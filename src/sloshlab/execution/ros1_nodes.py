@@ -10,25 +10,17 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable
-from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from sloshlab.errors import ExecutionError, RosError
-from sloshlab.execution.core import (
-    DRIVER_COMMAND_TOPIC,
-    DRIVER_STATE_TOPIC,
-    JointState,
-    validate_trajectory,
-)
+from sloshlab.execution.core import DRIVER_COMMAND_TOPIC, DRIVER_STATE_TOPIC, JointState
 from sloshlab.execution.driver import DriverConfig, SimulatedDriver
-from sloshlab.execution.streamer import DeadlineScheduler, StreamConfig, Streamer, StreamResult
+from sloshlab.execution.streamer import DeadlineScheduler
 
-__all__ = ["PlayResult", "run_driver_node", "stream_joint_csv"]
+__all__ = ["run_driver_node"]
 
 
 def run_driver_node(
@@ -120,82 +112,6 @@ def run_driver_node(
         alarm_pub.unregister()
         reset_sub.unregister()
     return drv
-
-
-@dataclass(slots=True)
-class PlayResult:
-    """What :func:`stream_joint_csv` did: the stream result and the start state."""
-
-    result: StreamResult
-    q_start: NDArray[np.float64]
-    n_feedback: int
-
-
-def stream_joint_csv(
-    path: str | Path,
-    *,
-    robot_name: str = "smartsix",
-    command_topic: str = DRIVER_COMMAND_TOPIC,
-    state_topic: str = DRIVER_STATE_TOPIC,
-    degrees: bool = False,
-    stream_config: StreamConfig | None = None,
-    start_tolerance: float | None = None,
-    connect_timeout: float = 5.0,
-    log_path: str | Path | None = None,
-    q_offset: NDArray[np.float64] | None = None,
-    on_ready: Callable[[Streamer], None] | None = None,
-) -> PlayResult:
-    """The thesis' CSV player: stream a joint CSV to the driver at 500 Hz over ROS 1.
-
-    Reads the current state on ``state_topic``, refuses the file unless it starts there
-    (and passes :func:`~sloshlab.execution.core.validate_trajectory`), waits for the
-    driver to subscribe, then streams with a master monitor and the feedback watchdog.
-
-    Raises
-    ------
-    DataFileError, ExecutionError, RosError
-    """
-    from sloshlab.execution import ros1
-    from sloshlab.robots import get_robot
-    from sloshlab.trajectory.io import read_joint_csv
-
-    robot = get_robot(robot_name)
-    traj_in = read_joint_csv(path, q_offset=q_offset)
-    ros1.init_node("sloshlab_stream")
-    sub = ros1.JointStateSubscriber(state_topic, degrees=degrees)
-    pub = ros1.JointStatePublisher(command_topic, robot.joint_names, degrees=degrees)
-    monitor = ros1.MasterMonitor()
-    log = None
-    try:
-        state = sub.wait_for_state(connect_timeout)
-        q_now = state.ordered(robot.joint_names)
-        kwargs: dict[str, Any] = {}
-        if start_tolerance is not None:
-            kwargs["start_tolerance"] = start_tolerance
-        traj = validate_trajectory(robot, traj_in.t, traj_in.q, q_current=q_now, source=str(path), **kwargs)
-        pub.wait_for_subscribers(1, connect_timeout)
-        time.sleep(0.05)  # let the new connection settle before the first sample
-        on_cycle = None
-        if log_path is not None:
-            from sloshlab.execution.log import ExperimentLog
-
-            log = ExperimentLog(log_path, joint_names=robot.joint_names)
-            log.open()
-            on_cycle = log.cycle_recorder(traj.dt)
-        st = Streamer(traj, pub, robot, source=sub, config=stream_config, health=monitor.problem,
-                      on_cycle=on_cycle)
-        if on_ready is not None:
-            on_ready(st)
-        res = st.run()
-        if log is not None:
-            log.write_stats(res)
-        return PlayResult(result=res, q_start=q_now, n_feedback=sub.count)
-    finally:
-        if log is not None:
-            log.close()
-        monitor.close()
-        sub.close()
-        pub.close()
 
 
 def _require_actionlib() -> Any:

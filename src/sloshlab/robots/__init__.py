@@ -11,7 +11,12 @@ from sloshlab.robots.checks import JointCheckReport, check_joint_trajectory
 from sloshlab.robots.comau import ROBOT_NAMES, get_robot
 from sloshlab.robots.kinematics import N_BRANCHES, fk, fk_dh, ik, wrap_angle
 from sloshlab.robots.model import OpwParameters, RobotModel
-from sloshlab.robots.path import JointPath, select_branch, solve_path, solve_relative_tcp_path
+from sloshlab.robots.path import (
+    JointPath,
+    select_branch,
+    solve_path,
+    solve_relative_tcp_path,
+)
 from sloshlab.robots.tool import Tool
 
 __all__ = [

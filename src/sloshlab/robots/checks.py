@@ -139,18 +139,34 @@ def check_joint_trajectory(
     for j in range(6):
         if margin[j] < 0:
             k = int(np.argmin(np.minimum(q_arr[:, j] - lo[j], hi[j] - q_arr[:, j])))
-            failures.append((10.0 - margin[j], (
-                f"joint {j + 1} leaves its limits at sample {k} (t = {t_arr[k]:.3f} s): "
-                f"{np.degrees(q_arr[k, j]):.2f} deg not in [{np.degrees(lo[j]):.0f}, {np.degrees(hi[j]):.0f}] deg")))
+            failures.append(
+                (
+                    10.0 - margin[j],
+                    (
+                        f"joint {j + 1} leaves its limits at sample {k} (t = {t_arr[k]:.3f} s): "
+                        f"{np.degrees(q_arr[k, j]):.2f} deg not in [{np.degrees(lo[j]):.0f}, {np.degrees(hi[j]):.0f}] deg"
+                    ),
+                )
+            )
         if max_speed[j] > speed_limit[j]:
             k = int(max_speed_index[j])
             ratio = max_speed[j] / speed_limit[j]
-            failures.append((ratio, (
-                f"joint {j + 1} speed {max_speed[j]:.3f} rad/s at sample {k} (t = {t_arr[k]:.3f} s) "
-                f"exceeds v_max/{safety_factor:g} = {speed_limit[j]:.3f} rad/s ({ratio:.2f}x)")))
+            failures.append(
+                (
+                    ratio,
+                    (
+                        f"joint {j + 1} speed {max_speed[j]:.3f} rad/s at sample {k} (t = {t_arr[k]:.3f} s) "
+                        f"exceeds v_max/{safety_factor:g} = {speed_limit[j]:.3f} rad/s ({ratio:.2f}x)"
+                    ),
+                )
+            )
     max_accel = accel_limit = None
     accel_msgs: list[tuple[float, str]] = []
-    if acceleration != "off" and robot.acceleration_limits is not None and q_arr.shape[0] >= 3:
+    if (
+        acceleration != "off"
+        and robot.acceleration_limits is not None
+        and q_arr.shape[0] >= 3
+    ):
         vel = dq / dt[:, None]
         tm = 0.5 * (t_arr[1:] + t_arr[:-1])
         acc = np.abs(np.diff(vel, axis=0)) / np.diff(tm)[:, None]
@@ -160,9 +176,15 @@ def check_joint_trajectory(
             if max_accel[j] > accel_limit[j]:
                 k = int(acc[:, j].argmax()) + 1
                 ratio = max_accel[j] / accel_limit[j]
-                accel_msgs.append((ratio, (
-                    f"joint {j + 1} acceleration {max_accel[j]:.2f} rad/s^2 at sample {k} "
-                    f"(t = {t_arr[k]:.3f} s) exceeds {accel_limit[j]:.2f} rad/s^2 ({ratio:.2f}x)")))
+                accel_msgs.append(
+                    (
+                        ratio,
+                        (
+                            f"joint {j + 1} acceleration {max_accel[j]:.2f} rad/s^2 at sample {k} "
+                            f"(t = {t_arr[k]:.3f} s) exceeds {accel_limit[j]:.2f} rad/s^2 ({ratio:.2f}x)"
+                        ),
+                    )
+                )
     if acceleration == "fail":
         failures.extend(accel_msgs)
         accel_msgs = []

@@ -46,13 +46,24 @@ def smartsix() -> RobotModel:
         dh_alpha=np.array([-_PI / 2, _PI, _PI / 2, -_PI / 2, _PI / 2, 0.0]),
         dh_sign=np.array([-1.0, 1.0, 1.0, -1.0, -1.0, -1.0]),
         dh_offset=np.array([0.0, -_PI / 2, _PI / 2, 0.0, 0.0, 0.0]),
-        opw=OpwParameters(a1=0.150, a2=-0.130, b=0.0, c1=0.450, c2=0.590, c3=0.64707, c4=0.095),
+        opw=OpwParameters(
+            a1=0.150, a2=-0.130, b=0.0, c1=0.450, c2=0.590, c3=0.64707, c4=0.095
+        ),
         opw_sign=np.array([-1.0, 1.0, -1.0, -1.0, 1.0, -1.0]),
         joint_limits=np.array(
-            [[-170, 170], [-85, 155], [-170, 0], [-210, 210], [-130, 130], [-2700, 2700]],
+            [
+                [-170, 170],
+                [-85, 155],
+                [-170, 0],
+                [-210, 210],
+                [-130, 130],
+                [-2700, 2700],
+            ],
             dtype=np.float64,
-        ) * _DEG,
-        velocity_limits=np.array([140, 160, 170, 450, 375, 550], dtype=np.float64) * _DEG,
+        )
+        * _DEG,
+        velocity_limits=np.array([140, 160, 170, 450, 375, 550], dtype=np.float64)
+        * _DEG,
         acceleration_limits=np.array([6.5, 8.5, 10.0, 15.0, 20.0, 20.0]),
         home=np.zeros(6),
         start_configurations={
@@ -82,13 +93,24 @@ def racer5() -> RobotModel:
         dh_alpha=np.array([-_PI / 2, 0.0, -_PI / 2, _PI / 2, -_PI / 2, 0.0]),
         dh_sign=np.array([-1.0, 1.0, -1.0, -1.0, 1.0, -1.0]),
         dh_offset=np.array([0.0, -_PI / 2, -_PI / 2, 0.0, 0.0, 0.0]),
-        opw=OpwParameters(a1=0.050, a2=-0.050, b=0.0, c1=0.365, c2=0.370, c3=0.38594, c4=0.080),
+        opw=OpwParameters(
+            a1=0.050, a2=-0.050, b=0.0, c1=0.365, c2=0.370, c3=0.38594, c4=0.080
+        ),
         opw_sign=np.array([-1.0, 1.0, -1.0, -1.0, 1.0, -1.0]),
         joint_limits=np.array(
-            [[-170, 170], [-85, 135], [-155, 90], [-200, 200], [-125, 125], [-2700, 2700]],
+            [
+                [-170, 170],
+                [-85, 135],
+                [-155, 90],
+                [-200, 200],
+                [-125, 125],
+                [-2700, 2700],
+            ],
             dtype=np.float64,
-        ) * _DEG,
-        velocity_limits=np.array([360, 300, 330, 500, 500, 800], dtype=np.float64) * _DEG,
+        )
+        * _DEG,
+        velocity_limits=np.array([360, 300, 330, 500, 500, 800], dtype=np.float64)
+        * _DEG,
         acceleration_limits=None,
         home=np.zeros(6),
         start_configurations={
@@ -102,8 +124,14 @@ def racer5() -> RobotModel:
 
 
 _FACTORIES = {"smartsix": smartsix, "racer5": racer5}
-_ALIASES = {"smart_six": "smartsix", "smart-six": "smartsix", "smartsix5": "smartsix",
-            "racer5_080": "racer5", "racer-5": "racer5", "racer5-0-80": "racer5"}
+_ALIASES = {
+    "smart_six": "smartsix",
+    "smart-six": "smartsix",
+    "smartsix5": "smartsix",
+    "racer5_080": "racer5",
+    "racer-5": "racer5",
+    "racer5-0-80": "racer5",
+}
 ROBOT_NAMES = tuple(_FACTORIES)
 _CACHE: dict[str, RobotModel] = {}
 

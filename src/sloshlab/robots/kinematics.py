@@ -65,7 +65,9 @@ def _apply_rotation_right(
     return out
 
 
-def _opw_fk_impl(robot: RobotModel, q: NDArray[np.float64], F: NDArray[np.float64]) -> NDArray[np.float64]:
+def _opw_fk_impl(
+    robot: RobotModel, q: NDArray[np.float64], F: NDArray[np.float64]
+) -> NDArray[np.float64]:
     """FK without checks: q (N, 6) -> (N, 4, 4); F = OPW-tool-to-output rotation."""
     p = robot.opw
     # Work on (6, N) rows: contiguous per joint, one vectorised sincos for all angles.
@@ -115,18 +117,22 @@ def _opw_fk_impl(robot: RobotModel, q: NDArray[np.float64], F: NDArray[np.float6
 CHUNK = 4096
 
 
-def _fk_batched(robot: RobotModel, q: NDArray[np.float64], F: NDArray[np.float64]) -> NDArray[np.float64]:
+def _fk_batched(
+    robot: RobotModel, q: NDArray[np.float64], F: NDArray[np.float64]
+) -> NDArray[np.float64]:
     """:func:`_opw_fk_impl` over blocks of :data:`CHUNK` poses."""
     n = q.shape[0]
     if n <= CHUNK:
         return _opw_fk_impl(robot, q, F)
     out = np.empty((n, 4, 4))
     for s in range(0, n, CHUNK):
-        out[s:s + CHUNK] = _opw_fk_impl(robot, q[s:s + CHUNK], F)
+        out[s : s + CHUNK] = _opw_fk_impl(robot, q[s : s + CHUNK], F)
     return out
 
 
-def _ik_batched(robot: RobotModel, T: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+def _ik_batched(
+    robot: RobotModel, T: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """:func:`_ik_impl` over blocks of :data:`CHUNK` poses."""
     n = T.shape[0]
     if n <= CHUNK:
@@ -134,7 +140,7 @@ def _ik_batched(robot: RobotModel, T: NDArray[np.float64]) -> tuple[NDArray[np.f
     q = np.empty((n, N_BRANCHES, 6))
     valid = np.empty((n, N_BRANCHES), dtype=bool)
     for s in range(0, n, CHUNK):
-        q[s:s + CHUNK], valid[s:s + CHUNK] = _ik_impl(robot, T[s:s + CHUNK])
+        q[s : s + CHUNK], valid[s : s + CHUNK] = _ik_impl(robot, T[s : s + CHUNK])
     return q, valid
 
 
@@ -166,7 +172,9 @@ def fk(
     """
     q_arr = check_joints(q)
     batch = q_arr.shape[:-1]
-    out = _fk_batched(robot, q_arr.reshape(-1, 6), robot.flange_from_opw).reshape(*batch, 4, 4)
+    out = _fk_batched(robot, q_arr.reshape(-1, 6), robot.flange_from_opw).reshape(
+        *batch, 4, 4
+    )
     T_tool = tool_matrix(tool)
     if T_tool is not None:
         out = out @ T_tool
@@ -208,23 +216,28 @@ def fk_dh(robot: RobotModel, q: npt.ArrayLike) -> NDArray[np.float64]:
     T = A[..., 0, :, :]
     for i in range(1, 6):
         T = T @ A[..., i, :, :]
-    return T
+    return np.asarray(T, dtype=np.float64)
 
 
-def _acos_checked(x: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+def _acos_checked(
+    x: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     ok = np.abs(x) <= 1.0 + _ACOS_MARGIN
     return np.arccos(np.clip(x, -1.0, 1.0)), ok
 
 
 def _wrap_near(x: NDArray[np.float64]) -> NDArray[np.float64]:
     """Wrap angles known to lie in (-3 pi, 3 pi] to (-pi, pi] with cheap arithmetic."""
-    return x - _TWO_PI * (x > np.pi) + _TWO_PI * (x <= -np.pi)
+    out: NDArray[np.float64] = x - _TWO_PI * (x > np.pi) + _TWO_PI * (x <= -np.pi)
+    return out
 
 
 _TWO_PI = 2.0 * np.pi
 
 
-def _ik_impl(robot: RobotModel, T: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+def _ik_impl(
+    robot: RobotModel, T: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """IK without checks: flange poses (N, 4, 4) -> q (N, 8, 6), valid (N, 8).
 
     No sin/cos of computed angles is evaluated with libm: the sines and cosines the

@@ -18,12 +18,16 @@ descriptions when the model is built, so the two cannot silently disagree.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
 
 from sloshlab.errors import ConfigError
+
+if TYPE_CHECKING:
+    from sloshlab.robots.tool import Tool
 
 __all__ = ["OpwParameters", "RobotModel"]
 
@@ -59,15 +63,23 @@ class OpwParameters:
     c4: float
 
 
-def _dh_fk_single(theta: NDArray[np.float64], d: NDArray[np.float64], a: NDArray[np.float64],
-                  alpha: NDArray[np.float64]) -> NDArray[np.float64]:
+def _dh_fk_single(
+    theta: NDArray[np.float64],
+    d: NDArray[np.float64],
+    a: NDArray[np.float64],
+    alpha: NDArray[np.float64],
+) -> NDArray[np.float64]:
     T = np.eye(4)
     for i in range(6):
         ct, st = np.cos(theta[i]), np.sin(theta[i])
         ca, sa = np.cos(alpha[i]), np.sin(alpha[i])
         T = T @ np.array(
-            [[ct, -st * ca, st * sa, a[i] * ct], [st, ct * ca, -ct * sa, a[i] * st],
-             [0.0, sa, ca, d[i]], [0.0, 0.0, 0.0, 1.0]]
+            [
+                [ct, -st * ca, st * sa, a[i] * ct],
+                [st, ct * ca, -ct * sa, a[i] * st],
+                [0.0, sa, ca, d[i]],
+                [0.0, 0.0, 0.0, 1.0],
+            ]
         )
     return T
 
@@ -118,13 +130,28 @@ class RobotModel:
     acceleration_limits: NDArray[np.float64] | None
     home: NDArray[np.float64]
     start_configurations: dict[str, NDArray[np.float64]] = field(default_factory=dict)
-    joint_names: tuple[str, ...] = ("joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6")
+    joint_names: tuple[str, ...] = (
+        "joint_1",
+        "joint_2",
+        "joint_3",
+        "joint_4",
+        "joint_5",
+        "joint_6",
+    )
     flange_from_opw: NDArray[np.float64] = field(init=False)
     multi_turn: NDArray[np.bool_] = field(init=False)
 
     def __post_init__(self) -> None:
-        for fname in ("dh_d", "dh_a", "dh_alpha", "dh_sign", "dh_offset", "opw_sign",
-                      "velocity_limits", "home"):
+        for fname in (
+            "dh_d",
+            "dh_a",
+            "dh_alpha",
+            "dh_sign",
+            "dh_offset",
+            "opw_sign",
+            "velocity_limits",
+            "home",
+        ):
             arr = np.asarray(getattr(self, fname), dtype=np.float64)
             if arr.shape != (6,) or not np.isfinite(arr).all():
                 msg = f"{self.name}: {fname} must be 6 finite numbers, got {arr!r}"
@@ -138,7 +165,9 @@ class RobotModel:
         lim.setflags(write=False)
         object.__setattr__(self, "joint_limits", lim)
         if (self.velocity_limits <= 0).any():
-            msg = f"{self.name}: velocity_limits must be > 0, got {self.velocity_limits}"
+            msg = (
+                f"{self.name}: velocity_limits must be > 0, got {self.velocity_limits}"
+            )
             raise ConfigError(msg)
         if self.acceleration_limits is not None:
             acc = np.asarray(self.acceleration_limits, dtype=np.float64)
@@ -164,12 +193,15 @@ class RobotModel:
         qs = rng.uniform(-2.0, 2.0, size=(8, 6))
         F = None
         for q in qs:
-            T_dh = _dh_fk_single(self.dh_sign * q + self.dh_offset, self.dh_d, self.dh_a,
-                                 self.dh_alpha)
+            T_dh = _dh_fk_single(
+                self.dh_sign * q + self.dh_offset, self.dh_d, self.dh_a, self.dh_alpha
+            )
             T_opw = _opw_fk_impl(self, q[None, :], np.eye(3))[0]
             if np.abs(T_dh[:3, 3] - T_opw[:3, 3]).max() > 1e-9:
-                msg = (f"{self.name}: the DH table and the OPW parameters disagree on the "
-                       f"flange position at q={q} ({T_dh[:3, 3]} vs {T_opw[:3, 3]})")
+                msg = (
+                    f"{self.name}: the DH table and the OPW parameters disagree on the "
+                    f"flange position at q={q} ({T_dh[:3, 3]} vs {T_opw[:3, 3]})"
+                )
                 raise ConfigError(msg)
             R = T_opw[:3, :3].T @ T_dh[:3, :3]
             if F is None:
@@ -178,19 +210,21 @@ class RobotModel:
                 msg = f"{self.name}: the DH and OPW flange frames differ by a non-constant rotation"
                 raise ConfigError(msg)
         assert F is not None
-        F = np.round(F, 12) + 0.0
-        F.setflags(write=False)
-        return F
+        F_out: NDArray[np.float64] = np.asarray(np.round(F, 12) + 0.0, dtype=np.float64)
+        F_out.setflags(write=False)
+        return F_out
 
     # Convenience methods delegating to the pure functions of sloshlab.robots.kinematics.
-    def fk(self, q: npt.ArrayLike, *, tool: npt.ArrayLike | None = None) -> NDArray[np.float64]:
+    def fk(
+        self, q: npt.ArrayLike, *, tool: Tool | npt.ArrayLike | None = None
+    ) -> NDArray[np.float64]:
         """Flange (or TCP) pose in the base frame; see :func:`sloshlab.robots.kinematics.fk`."""
         from sloshlab.robots.kinematics import fk
 
         return fk(self, q, tool=tool)
 
     def ik(
-        self, T: npt.ArrayLike, *, tool: npt.ArrayLike | None = None
+        self, T: npt.ArrayLike, *, tool: Tool | npt.ArrayLike | None = None
     ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """All 8 IK branches; see :func:`sloshlab.robots.kinematics.ik`."""
         from sloshlab.robots.kinematics import ik
@@ -203,7 +237,10 @@ class RobotModel:
 
         return fk_dh(self, q)
 
-    def within_limits(self, q: npt.ArrayLike, *, tol: float = 1e-9) -> NDArray[np.bool_]:
+    def within_limits(
+        self, q: npt.ArrayLike, *, tol: float = 1e-9
+    ) -> NDArray[np.bool_]:
         """True where every joint of ``q`` (..., 6) lies within the position limits."""
         arr = np.asarray(q, dtype=np.float64)
-        return ((arr >= self.joint_limits[:, 0] - tol) & (arr <= self.joint_limits[:, 1] + tol)).all(axis=-1)
+        inside = (arr >= self.joint_limits[:, 0] - tol) & (arr <= self.joint_limits[:, 1] + tol)
+        return np.asarray(inside.all(axis=-1), dtype=bool)

@@ -26,23 +26,33 @@ from sloshlab.errors import IKError
 from sloshlab.robots.kinematics import _ik_batched
 from sloshlab.robots.model import RobotModel
 
-__all__ = ["JointPath", "select_branch", "solve_path", "solve_relative_tcp_path", "unwrap_toward"]
+__all__ = [
+    "JointPath",
+    "select_branch",
+    "solve_path",
+    "solve_relative_tcp_path",
+    "unwrap_toward",
+]
 
 #: Margin on joint limits [rad] (absorbs rounding of configurations placed on a limit).
 LIMIT_TOL = 1e-9
 
 
-def unwrap_toward(robot: RobotModel, q: NDArray[np.float64], q_ref: NDArray[np.float64]) -> NDArray[np.float64]:
+def unwrap_toward(
+    robot: RobotModel, q: NDArray[np.float64], q_ref: NDArray[np.float64]
+) -> NDArray[np.float64]:
     """Shift every joint of ``q`` by whole turns to the value nearest ``q_ref``.
 
     All revolute joints are shifted; joints whose range is below 2 pi then simply fall
     outside their limits when the nearest turn is not reachable.
     """
-    return q + 2.0 * np.pi * np.round((q_ref - q) / (2.0 * np.pi))
+    return np.asarray(q + 2.0 * np.pi * np.round((q_ref - q) / (2.0 * np.pi)), dtype=np.float64)
 
 
-def _distance(robot: RobotModel, q: NDArray[np.float64], q_ref: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.max(np.abs(q - q_ref) / robot.velocity_limits, axis=-1)
+def _distance(
+    robot: RobotModel, q: NDArray[np.float64], q_ref: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    return np.asarray(np.max(np.abs(q - q_ref) / robot.velocity_limits, axis=-1), dtype=np.float64)
 
 
 def _fix_singular_wrist(
@@ -92,7 +102,9 @@ def select_branch(
     qb = np.asarray(q_branches, dtype=np.float64)
     vb = np.asarray(valid, dtype=bool)
     ref = np.asarray(q_ref, dtype=np.float64)[..., None, :]
-    cand = _fix_singular_wrist(robot, unwrap_toward(robot, np.where(vb[..., None], qb, 0.0), ref), ref)
+    cand = _fix_singular_wrist(
+        robot, unwrap_toward(robot, np.where(vb[..., None], qb, 0.0), ref), ref
+    )
     ok = vb & robot.within_limits(cand, tol=LIMIT_TOL)
     dist = np.where(ok, _distance(robot, cand, ref), np.inf)
     best = np.argmin(dist, axis=-1)
@@ -170,14 +182,16 @@ def solve_path(
     """
     T = check_transforms(flange2base, name="flange pose")
     if T.ndim != 3:
-        msg = f"Expected a path of flange poses with shape (n_steps, 4, 4), got {T.shape}"
+        msg = (
+            f"Expected a path of flange poses with shape (n_steps, 4, 4), got {T.shape}"
+        )
         raise IKError(msg)
     n = T.shape[0]
     q_prev = check_joints(q_start, name="start configuration")
     if q_prev.shape != (6,):
         msg = f"Expected one start configuration of shape (6,), got {q_prev.shape}"
         raise IKError(msg)
-    t_arr = np.arange(n) * 0.002 if t is None else check_finite(t, name="time")
+    t_arr = np.arange(n, dtype=np.float64) * 0.002 if t is None else check_finite(t, name="time")
     if t_arr.shape != (n,):
         msg = f"Expected {n} time stamps, got shape {t_arr.shape}"
         raise IKError(msg)
@@ -267,5 +281,10 @@ def solve_relative_tcp_path(
     q0 = check_joints(q_start, name="start configuration")
     tool_T = np.eye(4) if tool is None else np.asarray(tool, dtype=np.float64)
     tcp = compose_relative_poses(rel, fk(robot, q0, tool=tool_T))
-    return solve_path(robot, tcp @ invert_transforms(tool_T), q0, t=t,
-                      jump_speed_factor=jump_speed_factor)
+    return solve_path(
+        robot,
+        tcp @ invert_transforms(tool_T),
+        q0,
+        t=t,
+        jump_speed_factor=jump_speed_factor,
+    )

@@ -49,7 +49,11 @@ class Tool:
         """
         p = np.asarray(offset, dtype=np.float64)
         ang = np.asarray(rpy, dtype=np.float64)
-        if p.shape != (3,) or ang.shape != (3,) or not (np.isfinite(p).all() and np.isfinite(ang).all()):
+        if (
+            p.shape != (3,)
+            or ang.shape != (3,)
+            or not (np.isfinite(p).all() and np.isfinite(ang).all())
+        ):
             msg = f"tool offset and rpy must be 3 finite numbers each, got {offset!r} and {rpy!r}"
             raise ConfigError(msg)
         R = rot_z(ang[2]) @ rot_y(ang[1]) @ rot_x(ang[0])

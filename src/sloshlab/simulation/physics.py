@@ -4,9 +4,12 @@ Two modes, as the thesis' Gazebo setup and a real drive:
 
 * **kinematic** playback: set the joints, compute the poses (what Gazebo's
   JointGroupPositionController effectively did);
-* **actuated**: every joint is a position servo with velocity feed-forward
-  (``tau = kp (q_cmd - q) + kv (qd_cmd - qd)``), gravity compensated, integrated with
-  MuJoCo's implicit-fast integrator at the 2 ms controller cycle.
+* **actuated**: every joint is a position servo with velocity and torque feed-forward,
+  ``tau = tau_ff + kp (q_cmd - q) + kv (qd_cmd - qd)``, where ``tau_ff`` is the inverse
+  dynamics of the command (``mj_inverse``: inertia, Coriolis and joint damping; gravity
+  is compensated separately, ``gravcomp``), integrated with MuJoCo's implicit-fast
+  integrator at the 2 ms controller cycle -- the structure of an industrial drive with
+  model-based feed-forward.
 
 The model is generated from sloshlab's robot data by
 :func:`sloshlab.simulation.description.build_description`, so its kinematics are the
@@ -24,7 +27,7 @@ True
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -41,6 +44,8 @@ __all__ = ["Contact", "RobotSimulator"]
 
 #: Default servo bandwidth [rad/s] at the stretched arm (12 Hz).
 DEFAULT_BANDWIDTH = 2 * np.pi * 12.0
+
+Feedforward = Literal["torque", "velocity", "none"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,6 +80,9 @@ class RobotSimulator:
         Physics step [s], default 0.002 (the 500 Hz controller cycle).
     bandwidth : float, optional
         Servo bandwidth [rad/s] where the arm is stretched (default 2 pi 12 Hz).
+    feedforward : {"torque", "velocity", "none"}, optional
+        ``"torque"`` (default): velocity and inverse-dynamics torque feed-forward;
+        ``"velocity"``: velocity only; ``"none"``: a plain PD servo on the position.
 
     Notes
     -----
@@ -86,7 +94,11 @@ class RobotSimulator:
 
     def __init__(self, robot: RobotModel | str, *, tool: Tool | npt.ArrayLike | None = None,
                  support: ContainerSupport | None = DEFAULT_SUPPORT, timestep: float = 0.002,
-                 bandwidth: float = DEFAULT_BANDWIDTH) -> None:
+                 bandwidth: float = DEFAULT_BANDWIDTH, feedforward: Feedforward = "torque") -> None:
+        if feedforward not in ("torque", "velocity", "none"):
+            msg = f"feedforward must be 'torque', 'velocity' or 'none', got {feedforward!r}"
+            raise ConfigError(msg)
+        self._feedforward = feedforward
         if not (np.isfinite(timestep) and 0 < timestep <= 0.01):
             msg = f"timestep must be in (0, 0.01] s, got {timestep!r}"
             raise ConfigError(msg)
@@ -105,10 +117,17 @@ class RobotSimulator:
             msg = f"MuJoCo refused the generated model of {rb.name}: {err}"
             raise SimulationError(msg) from err
         self._data = mj.MjData(self._model)
+        self._ff_data = mj.MjData(self._model)
+        self._warning = self._data.warning[int(mj.mjtWarning.mjWARN_BADQACC)]
         self._kp, self._kv = kp, kv
         m = self._model
-        self._qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in rb.joint_names])
-        self._vadr = np.array([m.jnt_dofadr[m.joint(n).id] for n in rb.joint_names])
+        qadr = [int(m.jnt_qposadr[m.joint(n).id]) for n in rb.joint_names]
+        vadr = [int(m.jnt_dofadr[m.joint(n).id]) for n in rb.joint_names]
+        if qadr != list(range(6)) or vadr != list(range(6)) or m.nq != 6 or m.nu != 12:
+            msg = f"unexpected MuJoCo layout of the generated model: qpos {qadr}, dof {vadr}"
+            raise SimulationError(msg)
+        # The arm's joints are the model's only degrees of freedom, in controller order.
+        self._qadr = self._vadr = slice(0, 6)
         self._body_ids: dict[str, int] = {m.body(i).name: i for i in range(m.nbody)}
         self._closed = False
         self.reset(rb.home)
@@ -177,9 +196,9 @@ class RobotSimulator:
 
     @property
     def effort(self) -> NDArray[np.float64]:
-        """Servo torques (6,) [N m] (position plus velocity servo; gravity is compensated)."""
+        """Drive torques (6,) [N m]: feed-forward plus servos (gravity is compensated)."""
         f = np.asarray(self._data.actuator_force)
-        return np.array(f[:6] + f[6:12])
+        return np.array(f[:6] + f[6:12] + self._data.qfrc_applied[self._vadr])
 
     @property
     def frame_names(self) -> tuple[str, ...]:
@@ -214,6 +233,7 @@ class RobotSimulator:
         d.qpos[self._qadr] = qa
         d.ctrl[:6] = qa
         d.ctrl[6:12] = 0.0
+        d.qfrc_applied[:] = 0.0
         mj.mj_forward(m, d)
 
     def set_joints(self, q: npt.ArrayLike, *, contacts: bool = True) -> None:
@@ -234,8 +254,13 @@ class RobotSimulator:
         else:
             self._mj.mj_kinematics(self._model, d)
 
-    def step(self, q_cmd: npt.ArrayLike, qd_cmd: npt.ArrayLike | None = None, *, n_steps: int = 1) -> None:
+    def step(self, q_cmd: npt.ArrayLike, qd_cmd: npt.ArrayLike | None = None,
+             qdd_cmd: npt.ArrayLike | None = None, *, n_steps: int = 1) -> None:
         """Actuated mode: command the servos and advance ``n_steps`` physics steps.
+
+        The set-point is applied at the start of the interval (zero-order hold), so at
+        constant velocity the arm is at ``q_cmd + qd_cmd * n_steps * timestep`` after
+        the call, i.e. on the next set-point of a stream.
 
         Parameters
         ----------
@@ -243,6 +268,9 @@ class RobotSimulator:
             Position set-point [rad] (clipped to the joint limits by the servos).
         qd_cmd : array-like, shape (6,), optional
             Velocity feed-forward [rad/s]; default zero (a pure position command).
+        qdd_cmd : array-like, shape (6,), optional
+            Acceleration of the command [rad/s^2] for the torque feed-forward; default
+            zero.
         n_steps : int, optional
             Number of physics steps to hold this command.
 
@@ -254,17 +282,26 @@ class RobotSimulator:
         self._check_open()
         qc = self._joints(q_cmd, name="joint command")
         qdc = np.zeros(6) if qd_cmd is None else self._joints(qd_cmd, name="velocity command")
-        self._step_impl(qc, qdc, n_steps)
+        qddc = np.zeros(6) if qdd_cmd is None else self._joints(qdd_cmd, name="acceleration command")
+        self._step_impl(qc, qdc, qddc, n_steps)
 
-    def _step_impl(self, q_cmd: NDArray[np.float64], qd_cmd: NDArray[np.float64], n_steps: int) -> None:
+    def _step_impl(self, q_cmd: NDArray[np.float64], qd_cmd: NDArray[np.float64],
+                   qdd_cmd: NDArray[np.float64], n_steps: int) -> None:
         d = self._data
+        if self._feedforward == "torque":
+            f = self._ff_data
+            f.qpos[:] = q_cmd
+            f.qvel[:] = qd_cmd
+            f.qacc[:] = qdd_cmd
+            self._mj.mj_inverse(self._model, f)
+            d.qfrc_applied[:] = f.qfrc_inverse
         d.ctrl[:6] = q_cmd
-        d.ctrl[6:12] = qd_cmd
+        d.ctrl[6:12] = qd_cmd if self._feedforward != "none" else 0.0
         if n_steps == 1:
             self._mj.mj_step(self._model, d)
         else:
             self._mj.mj_step(self._model, d, nstep=n_steps)
-        if d.warning[self._mj.mjtWarning.mjWARN_BADQACC].number > 0 or not np.isfinite(d.qpos[0]):
+        if self._warning.number > 0:
             msg = (f"MuJoCo diverged at t = {d.time:.4f} s (bad accelerations); "
                    "lower the servo bandwidth or the time step")
             raise SimulationError(msg)

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Literal
 
 import numpy as np
@@ -31,7 +30,7 @@ from sloshlab._validation import check_finite, check_joints
 from sloshlab.errors import ConfigError, LimitError, ShapeError
 from sloshlab.robots import RobotModel, Tool
 from sloshlab.robots.kinematics import fk
-from sloshlab.simulation.physics import DEFAULT_BANDWIDTH, Contact, RobotSimulator
+from sloshlab.simulation.physics import DEFAULT_BANDWIDTH, Contact, Feedforward, RobotSimulator
 from sloshlab.simulation.support import DEFAULT_SUPPORT, ContainerSupport
 
 __all__ = ["SimulationRun", "TrackingError", "simulate_joint_trajectory", "tracking_error"]
@@ -210,6 +209,7 @@ def simulate_joint_trajectory(
     cameras: Sequence[str] | None = None,
     on_frame: Callable[[float, dict[str, NDArray[np.uint8]]], None] | None = None,
     bandwidth: float = DEFAULT_BANDWIDTH,
+    feedforward: Feedforward = "torque",
     check_contacts: bool = True,
 ) -> SimulationRun:
     """Execute a joint trajectory on the simulated arm.
@@ -223,10 +223,11 @@ def simulate_joint_trajectory(
     q : array-like, shape (n, 6)
         Commanded joints [rad], controller convention.
     mode : {"actuated", "kinematic"}, optional
-        ``"actuated"`` (default): position servos with velocity feed-forward (velocity
-        from the command by central differences), gravity compensated, 2 ms steps; the
-        command is held between samples (several steps per sample if the samples are
-        further apart). ``"kinematic"``: the joints are set to the command.
+        ``"actuated"`` (default): position servos with velocity and inverse-dynamics
+        torque feed-forward (velocity and acceleration of the command by central
+        differences), gravity compensated, 2 ms steps; each set-point is held over the
+        interval that follows it (several steps if the samples are further apart).
+        ``"kinematic"``: the joints are set to the command.
     tool : Tool or array-like, shape (4, 4), optional
         ``flange2tcp``; default the lab's container TCP (80 mm along flange z).
     support : ContainerSupport or None, optional
@@ -245,6 +246,8 @@ def simulate_joint_trajectory(
         frames into a video without keeping them (see :func:`sloshlab.simulation.video`).
     bandwidth : float, optional
         Servo bandwidth [rad/s] (actuated mode).
+    feedforward : {"torque", "velocity", "none"}, optional
+        Feed-forward of the servos (actuated mode), see :class:`RobotSimulator`.
     check_contacts : bool, optional
         Run collision detection and report support contacts (default True).
 
@@ -276,7 +279,8 @@ def simulate_joint_trajectory(
         if not (np.isfinite(fps) and fps > 0):
             msg = f"fps must be > 0, got {fps!r}"
             raise ConfigError(msg)
-    with RobotSimulator(robot, tool=tool, support=support, bandwidth=bandwidth) as sim:
+    with RobotSimulator(robot, tool=tool, support=support, bandwidth=bandwidth,
+                        feedforward=feedforward) as sim:
         _check_limits(sim.robot, qc)
         n = qc.shape[0]
         q_out = np.empty_like(qc)
@@ -312,38 +316,34 @@ def simulate_joint_trajectory(
                         next_frame += 1.0 / fps
                 q_out[:] = qc
             else:
+                # Velocity feed-forward from the command (central differences), as a
+                # drive that differentiates its set-point stream.
                 qd_ff = np.gradient(qc, ta, axis=0)
-                qd_ff[0] = qd_ff[-1] = 0.0
+                qdd_ff = np.gradient(qd_ff, ta, axis=0)
                 steps = np.maximum(np.rint(np.diff(ta) / sim.timestep).astype(int), 1)
                 sim.reset(qc[0])
-                poses[0, :3, :3] = d.xmat[cid].reshape(3, 3)
-                poses[0, :3, 3] = d.xpos[cid]
-                q_out[0] = sim.q
                 for k in range(n):
                     if k > 0:
-                        sim._step_impl(qc[k - 1], qd_ff[k - 1], int(steps[k - 1]))
-                        q_out[k] = d.qpos[sim._qadr]
+                        # The set-point of t[k-1] is held over (t[k-1], t[k]].
+                        sim._step_impl(qc[k - 1], qd_ff[k - 1], qdd_ff[k - 1], int(steps[k - 1]))
                         qd_out[k] = d.qvel[sim._vadr]
-                        eff[k] = d.actuator_force[:6] + d.actuator_force[6:12]
-                        poses[k, :3, :3] = d.xmat[cid].reshape(3, 3)
-                        poses[k, :3, 3] = d.xpos[cid]
+                        eff[k] = d.actuator_force[:6]
+                        eff[k] += d.actuator_force[6:12]
+                        eff[k] += d.qfrc_applied
                         if check_contacts and d.ncon:
                             contacts.extend((float(ta[k]), c) for c in sim.contacts())
+                    q_out[k] = d.qpos[sim._qadr]
+                    poses[k, :3, :3] = d.xmat[cid].reshape(3, 3)
+                    poses[k, :3, 3] = d.xpos[cid]
                     if rig is not None and ta[k] >= next_frame - 1e-9:
                         _keep(frames, frame_t, float(ta[k]), rig.render_all(), render, on_frame)
                         next_frame += 1.0 / fps
-                # The servo at sample k acts on the command of sample k-1 (one cycle of
-                # transport delay, as a real drive): compare like with like.
         finally:
             if rig is not None:
                 rig.close()
         poses[:, 3] = (0.0, 0.0, 0.0, 1.0)
         poses[:, 3, :3] = 0.0
-        if mode == "actuated":
-            # Achieved q[k] answers the command issued at k-1; align before scoring.
-            track = tracking_error(sim.robot, qc[:-1], q_out[1:], tool=sim.description.tool)
-        else:
-            track = tracking_error(sim.robot, qc, q_out, tool=sim.description.tool)
+        track = tracking_error(sim.robot, qc, q_out, tool=sim.description.tool)
         stacked = {c: np.stack(v) if v else np.zeros((0, height, width, 3), np.uint8)
                    for c, v in frames.items()} if render else {}
         return SimulationRun(
@@ -362,17 +362,3 @@ def _keep(frames: dict[str, list[NDArray[np.uint8]]], frame_t: list[float], tk: 
             frames[c].append(img)
     if on_frame is not None:
         on_frame(tk, imgs)
-
-
-def read_joint_file(path: str | Path, *, fs: float = 500.0) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Read a joint CSV (with or without a time column) as ``(t, q)``.
-
-    Files without a time column are taken at ``fs`` [Hz] (the lab's 500 Hz).
-    """
-    from sloshlab.trajectory.io import read_joint_csv
-
-    traj = read_joint_csv(path)
-    t = np.asarray(traj.t, dtype=np.float64)
-    if fs != 500.0 and np.allclose(np.diff(t), 0.002):
-        t = np.arange(len(t)) / fs
-    return t, np.asarray(traj.q, dtype=np.float64)

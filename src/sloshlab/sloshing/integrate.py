@@ -120,12 +120,12 @@ def _rk4_one(model_id: int, t0: float, dt: float, U: np.ndarray, Um: np.ndarray,
 def _rk4_many(model_id: int, t0: float, dt: float, U: np.ndarray, Um: np.ndarray,
               X0: np.ndarray, P: np.ndarray, out: np.ndarray, n_check: int,
               limit: float, fail: np.ndarray) -> None:
-    B = out.shape[0]
+    n_batch = out.shape[0]
     bu = U.shape[0]
     bp = P.shape[0]
-    for b in prange(B):
-        iu = b if bu > 1 else 0
-        ip = b if bp > 1 else 0
+    for b in prange(n_batch):
+        iu = np.int64(b) % np.int64(bu)
+        ip = np.int64(b) % np.int64(bp)
         fail[b] = _rk4_one(model_id, t0, dt, U[iu], Um[iu], X0[b], P[ip], out[b],
                            n_check, limit)
 
@@ -138,8 +138,8 @@ def _rk4_serial(model_id: int, t0: float, dt: float, U: np.ndarray, Um: np.ndarr
     bu = U.shape[0]
     bp = P.shape[0]
     for b in range(B):
-        iu = b if bu > 1 else 0
-        ip = b if bp > 1 else 0
+        iu = min(b, bu - 1)
+        ip = min(b, bp - 1)
         fail[b] = _rk4_one(model_id, t0, dt, U[iu], Um[iu], X0[b], P[ip], out[b],
                            n_check, limit)
 

@@ -88,7 +88,9 @@ class JointTrajectory:
     q: NDArray[np.float64]
 
 
-def _read_table(path: Path, n_expected: tuple[int, ...]) -> tuple[NDArray[np.float64], list[str] | None]:
+def _read_table(
+    path: Path, n_expected: tuple[int, ...]
+) -> tuple[NDArray[np.float64], list[str] | None]:
     """Read a numeric CSV table; return the values and the header (or None)."""
     try:
         text = path.read_text()
@@ -163,12 +165,16 @@ def _check_time(path: Path, t: NDArray[np.float64], row_offset: int) -> None:
         raise DataFileError(msg)
 
 
-def _columns_by_header(path: Path, header: list[str], names: tuple[str, ...]) -> list[int]:
+def _columns_by_header(
+    path: Path, header: list[str], names: tuple[str, ...]
+) -> list[int]:
     aliases = {"time": "t", "t_s": "t", "time_s": "t"}
     canon = [aliases.get(h, h) for h in header]
     missing = [n for n in names if n not in canon]
     if missing:
-        msg = f"{path}: header {header} lacks column(s) {missing}; expected {list(names)}"
+        msg = (
+            f"{path}: header {header} lacks column(s) {missing}; expected {list(names)}"
+        )
         raise DataFileError(msg)
     return [canon.index(n) for n in names]
 
@@ -244,13 +250,19 @@ def write_ee_csv(
     """
     t_arr = np.asarray(t, dtype=np.float64)
     pose_arr = np.asarray(pose, dtype=np.float64)
-    if pose_arr.ndim != 2 or pose_arr.shape[1] != 7 or pose_arr.shape[0] != t_arr.shape[0]:
+    if (
+        pose_arr.ndim != 2
+        or pose_arr.shape[1] != 7
+        or pose_arr.shape[0] != t_arr.shape[0]
+    ):
         msg = f"Expected t (n,) and pose (n, 7), got {t_arr.shape} and {pose_arr.shape}"
         raise DataFileError(msg)
     return _write(Path(path), np.column_stack([t_arr, pose_arr]), EE_COLUMNS, layout)
 
 
-def _write(path: Path, table: NDArray[np.float64], names: tuple[str, ...], layout: str) -> Path:
+def _write(
+    path: Path, table: NDArray[np.float64], names: tuple[str, ...], layout: str
+) -> Path:
     if layout not in ("headed", "thesis"):
         msg = f"layout must be 'headed' or 'thesis', got {layout!r}"
         raise DataFileError(msg)
@@ -260,7 +272,9 @@ def _write(path: Path, table: NDArray[np.float64], names: tuple[str, ...], layou
         raise DataFileError(msg)
     path.parent.mkdir(parents=True, exist_ok=True)
     if layout == "headed":
-        np.savetxt(path, table, delimiter=",", header=",".join(names), comments="", fmt="%.15g")
+        np.savetxt(
+            path, table, delimiter=",", header=",".join(names), comments="", fmt="%.15g"
+        )
     else:
         np.savetxt(path, table, delimiter=";", fmt="%.15g")
     return path
@@ -305,11 +319,11 @@ def read_joint_csv(
         if not (math.isfinite(dt) and dt > 0):
             msg = f"dt must be a positive number of seconds, got {dt!r}"
             raise DataFileError(msg)
-        t = np.arange(values.shape[0]) * dt
+        t = np.arange(values.shape[0], dtype=np.float64) * float(dt)
         q = values.copy()
     _check_time(p, t, row_offset)
     if q_offset is not None:
-        q = q - np.asarray(q_offset, dtype=np.float64)
+        q = np.asarray(q - np.asarray(q_offset, dtype=np.float64), dtype=np.float64)
     return JointTrajectory(t=t, q=q)
 
 

@@ -179,7 +179,13 @@ class SyntheticRig:
 
 
 def default_rig(
-    width: int = 640, height: int = 360, *, intrinsics_1080p: CameraIntrinsics | None = None
+    width: int = 640,
+    height: int = 360,
+    *,
+    intrinsics_1080p: CameraIntrinsics | None = None,
+    marker_size: float = 0.039,
+    bottom_y: float = -0.012,
+    camera_above_surface: float = 0.045,
 ) -> SyntheticRig:
     """A rig like the lab's: GoPro intrinsics scaled, cameras 90 deg apart.
 
@@ -190,14 +196,16 @@ def default_rig(
     """
     base = intrinsics_1080p or LAB_GOPRO_INTRINSICS_1080P
     intr = base.scaled(width, height)
-    bottom = np.array([0.0, -0.012, -0.085])
+    bottom = np.array([0.0, bottom_y, -0.085])
     h_surf = bottom[1] + 0.078
     axis_pt = np.array([0.0, h_surf - 0.012, bottom[2]])
     d = 0.26
-    c_l = np.array([-d * np.sqrt(0.5), h_surf + 0.045, bottom[2] + d * np.sqrt(0.5)])
-    c_r = np.array([d * np.sqrt(0.5), h_surf + 0.045, bottom[2] + d * np.sqrt(0.5)])
+    up = camera_above_surface
+    c_l = np.array([-d * np.sqrt(0.5), h_surf + up, bottom[2] + d * np.sqrt(0.5)])
+    c_r = np.array([d * np.sqrt(0.5), h_surf + up, bottom[2] + d * np.sqrt(0.5)])
     return SyntheticRig(
-        intr, _look_at(c_l, axis_pt), _look_at(c_r, axis_pt), bottom_center=bottom
+        intr, _look_at(c_l, axis_pt), _look_at(c_r, axis_pt), bottom_center=bottom,
+        marker_size=marker_size,
     )
 
 
@@ -278,6 +286,8 @@ def _build_scene(rig: SyntheticRig, marker2cam: NDArray[np.float64], ss: int) ->
     with np.errstate(divide="ignore", invalid="ignore"):
         t_floor = -o_c[:, 2] / d_c[:, 2]
     hit = (t_floor > 0) & np.isfinite(t_floor)
+    # the base plate lies behind the marker card (z < 0 in the marker frame)
+    hit &= (o_m[:, 2] + np.where(hit, t_floor, 0.0) * d_m[:, 2]) < 0
     color[hit] = _FLOOR
     t_best[hit] = t_floor[hit]
     # two white walls behind the container (the support's backdrop), each facing one

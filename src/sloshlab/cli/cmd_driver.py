@@ -1,0 +1,49 @@
+"""``sloshlab driver``: run the simulated Comau C4G driver node (ROS 1)."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add the ``driver`` subcommand."""
+    p = sub.add_parser(
+        "driver",
+        help="run a simulated Smart SiX driver node on ROS 1 (joint_command -> joint_states)",
+        description=(
+            "A stand-in for the lab's C4G driver (thesis §3.2.3) for tests and rehearsals: "
+            "subscribes to /comau_smart_six/joint_command (sensor_msgs/JointState), moves a "
+            "kinematic arm there through a step filter bounded by the joint speed and "
+            "acceleration limits, publishes /comau_smart_six/joint_states at 500 Hz and raises "
+            "alarms (std_msgs/String on /comau_smart_six/alarms) for commands outside the "
+            "limits, jumps and missed deadlines; the arm then brakes to rest. Needs a ROS master."
+        ),
+    )
+    p.add_argument("--robot", default="smartsix", choices=["smartsix", "racer5"])
+    p.add_argument("--q0", help="initial configuration, 6 comma-separated angles [rad] "
+                                "(default: the 2024 matrix start configuration)")
+    p.add_argument("--degrees", action="store_true", help="topics carry degrees (the old driver)")
+    p.add_argument("--deadline", type=float, default=50.0, metavar="MS",
+                   help="longest gap between commands while moving [ms] (default 50; the RTAI driver: 2)")
+    p.add_argument("--command-topic", default="/comau_smart_six/joint_command")
+    p.add_argument("--state-topic", default="/comau_smart_six/joint_states")
+    p.add_argument("--alarm-topic", default="/comau_smart_six/alarms")
+    p.add_argument("--duration", type=float, help="stop after this many seconds (default: run until Ctrl-C)")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from sloshlab.cli._common import parse_vector
+    from sloshlab.execution.driver import DriverConfig
+    from sloshlab.execution.ros1_nodes import run_driver_node
+
+    q0 = None if args.q0 is None else np.array(parse_vector(args.q0, 6, name="--q0"))
+    drv = run_driver_node(args.robot, q0=q0, command_topic=args.command_topic,
+                          state_topic=args.state_topic, alarm_topic=args.alarm_topic,
+                          degrees=args.degrees, config=DriverConfig(deadline=args.deadline * 1e-3),
+                          duration=args.duration)
+    print(f"driver stopped: {drv.n_commands} commands, {len(drv.alarms)} alarms"
+          + (f", fault: {drv.fault}" if drv.fault else ""))
+    return 0

@@ -1,0 +1,77 @@
+"""``sloshlab stream``: play a joint CSV to the robot at 500 Hz (thesis §3.2.3)."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add the ``stream`` subcommand."""
+    p = sub.add_parser(
+        "stream",
+        help="stream a joint CSV to the robot driver or a controller at 500 Hz",
+        description=(
+            "The thesis' CSV player. Reads a joint CSV (t,q1..q6 or q1..q6 in radians), waits "
+            "for the robot's current joint state, refuses the file unless its first sample is "
+            "that state and every speed stays below v_max/2, then publishes one sample every "
+            "2 ms on /comau_smart_six/joint_command (sensor_msgs/JointState). A missed deadline "
+            "(overrun), Ctrl-C, a stalled feedback or a lost ROS master brings the arm to rest "
+            "along the path. Exit code 0: done; 3: stopped early (reason printed)."
+        ),
+    )
+    p.add_argument("csv", help="joint trajectory CSV [rad]")
+    p.add_argument("--backend", choices=["ros1", "dds", "ros2"], default="ros1",
+                   help="ros1: Debian rospy (default); dds: ROS 2 wire protocol via Cyclone DDS; "
+                        "ros2: rclpy")
+    p.add_argument("--robot", default="smartsix", choices=["smartsix", "racer5"],
+                   help="robot model (default: smartsix)")
+    p.add_argument("--degrees", action="store_true",
+                   help="the driver topics carry degrees (the lab's old driver); the CSV stays in rad")
+    p.add_argument("--controller", metavar="NAME",
+                   help="instead of the driver topic, send std_msgs/Float64MultiArray to "
+                        "/NAME/commands and read /joint_states (e.g. comau_smartsix5_position_controller)")
+    p.add_argument("--command-topic", help="override the command topic")
+    p.add_argument("--state-topic", help="override the joint-state topic")
+    p.add_argument("--overrun", choices=["stop", "warn"], default="stop",
+                   help="on a cycle later than --max-lateness: stop safely (default) or warn and go on")
+    p.add_argument("--max-lateness", type=float, default=10.0, metavar="MS",
+                   help="overrun threshold [ms] (default 10)")
+    p.add_argument("--watchdog", type=float, default=100.0, metavar="MS",
+                   help="abort when the newest joint state is older than this [ms] (default 100; 0 = off)")
+    p.add_argument("--start-tolerance", type=float, default=0.1, metavar="DEG",
+                   help="largest allowed difference between the first sample and the robot [deg]")
+    p.add_argument("--timeout", type=float, default=5.0, metavar="S",
+                   help="how long to wait for the joint state and the driver [s] (default 5)")
+    p.add_argument("--log", metavar="MCAP", help="write an MCAP experiment log")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    import math
+
+    from sloshlab.execution.player import stream_joint_csv
+    from sloshlab.execution.streamer import StreamConfig
+
+    cfg = StreamConfig(overrun=args.overrun, max_lateness=args.max_lateness * 1e-3,
+                       watchdog_timeout=args.watchdog * 1e-3 if args.watchdog > 0 else None)
+    holder: dict[str, object] = {}
+    try:
+        out = stream_joint_csv(
+            args.csv, backend=args.backend, robot_name=args.robot, command_topic=args.command_topic,
+            state_topic=args.state_topic, controller=args.controller, degrees=args.degrees,
+            stream_config=cfg, start_tolerance=math.radians(args.start_tolerance),
+            connect_timeout=args.timeout, log_path=args.log,
+            on_ready=lambda st: holder.__setitem__("streamer", st))
+    except KeyboardInterrupt:
+        print("interrupted before streaming started; nothing was sent")
+        return 130
+    res = out.result
+    s = res.stats
+    print(f"{res.status}: {res.n_sent} samples sent, {res.progress:.3f} s of the trajectory"
+          + (f" ({res.reason})" if res.reason else ""))
+    print(f"lateness p50 {s['p50'] * 1e6:.0f} us, p99 {s['p99'] * 1e3:.3f} ms, "
+          f"max {s['max'] * 1e3:.3f} ms, {int(s['overruns'])} overruns; "
+          f"{out.n_feedback} joint states received")
+    if args.log:
+        print(f"log written to {args.log}")
+    return 0 if res.ok else 3

@@ -1,0 +1,300 @@
+"""Experiment logs in MCAP (ROS 2 profile, ``ros2msg`` schemas, CDR, zstd chunks).
+
+Channels (all standard ROS 2 types, so Foxglove, PlotJuggler and rosbags open them):
+
+=========================  =================================  =========================
+topic                      type                               content
+=========================  =================================  =========================
+``/sloshlab/commanded``    sensor_msgs/msg/JointState         every streamed command [rad]
+``/sloshlab/measured``     sensor_msgs/msg/JointState         each new feedback state [rad]
+``/sloshlab/lateness``     std_msgs/msg/Float64               lateness of each cycle [s]
+``/sloshlab/stream_stats`` diagnostic_msgs/msg/DiagnosticArray  the run's status and statistics
+=========================  =================================  =========================
+
+Log time is the wall clock (``time.time_ns()``); header stamps are the sender's.
+Schemas and bytes come from rosbags' Humble type store (``generate_msgdef`` and
+``serialize_cdr``), the same bytes rmw_cyclonedds puts on the wire.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sloshlab._optional import require
+from sloshlab.errors import BagError
+from sloshlab.execution.core import JointState
+
+__all__ = [
+    "COMMANDED_TOPIC",
+    "LATENESS_TOPIC",
+    "MEASURED_TOPIC",
+    "STATS_TOPIC",
+    "ExperimentLog",
+    "LogData",
+    "read_log",
+    "summarize_log",
+]
+
+COMMANDED_TOPIC = "/sloshlab/commanded"
+MEASURED_TOPIC = "/sloshlab/measured"
+LATENESS_TOPIC = "/sloshlab/lateness"
+STATS_TOPIC = "/sloshlab/stream_stats"
+_TYPES = {
+    COMMANDED_TOPIC: "sensor_msgs/msg/JointState",
+    MEASURED_TOPIC: "sensor_msgs/msg/JointState",
+    LATENESS_TOPIC: "std_msgs/msg/Float64",
+    STATS_TOPIC: "diagnostic_msgs/msg/DiagnosticArray",
+}
+
+
+def typestore() -> Any:
+    """rosbags' ROS 2 Humble type store (imported lazily)."""
+    ts_mod = require("rosbags.typesys", extra="ros", purpose="sloshlab.execution.log")
+    return ts_mod.get_typestore(ts_mod.Stores.ROS2_HUMBLE)
+
+
+def _time_msg(ts: Any, stamp: float) -> Any:
+    sec = int(np.floor(stamp))
+    nsec = int(round((stamp - sec) * 1e9))
+    if nsec >= 1_000_000_000:
+        sec, nsec = sec + 1, nsec - 1_000_000_000
+    return ts.types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nsec)
+
+
+def joint_state_msg(ts: Any, state: JointState, frame_id: str = "") -> Any:
+    """A rosbags ``sensor_msgs/msg/JointState`` from a :class:`JointState`."""
+    T = ts.types
+    header = T["std_msgs/msg/Header"](stamp=_time_msg(ts, state.stamp), frame_id=frame_id)
+    return T["sensor_msgs/msg/JointState"](
+        header=header, name=list(state.name),
+        position=np.asarray(state.position, dtype=np.float64),
+        velocity=np.asarray(state.velocity, dtype=np.float64),
+        effort=np.asarray(state.effort, dtype=np.float64))
+
+
+class ExperimentLog:
+    """Writer of one experiment's MCAP file (use as a context manager).
+
+    Parameters
+    ----------
+    path : str or Path
+        Output ``.mcap`` file (overwritten).
+    joint_names : sequence of str
+        Names written with the commanded states.
+    """
+
+    def __init__(self, path: str | Path, *, joint_names: Sequence[str]) -> None:
+        self.path = Path(path)
+        self.joint_names = tuple(joint_names)
+        self._writer: Any = None
+        self._file: Any = None
+        self._channels: dict[str, int] = {}
+        self._ts: Any = None
+        self._seq: dict[str, int] = {}
+        self._last_feedback_seq: int | None = None
+        self._last_feedback: JointState | None = None
+
+    def open(self) -> ExperimentLog:
+        """Create the file and register the schemas and channels."""
+        mcap_writer = require("mcap.writer", extra="ros", purpose="sloshlab.execution.log")
+        self._ts = typestore()
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._file = self.path.open("wb")
+        except OSError as err:
+            msg = f"{self.path}: cannot create log file ({err.strerror})"
+            raise BagError(msg) from err
+        w = mcap_writer.Writer(self._file, compression=mcap_writer.CompressionType.ZSTD)
+        w.start(profile="ros2", library="sloshlab")
+        schemas: dict[str, int] = {}
+        for topic, typ in _TYPES.items():
+            if typ not in schemas:
+                text, _ = self._ts.generate_msgdef(typ, ros_version=2)
+                schemas[typ] = w.register_schema(name=typ, encoding="ros2msg", data=text.encode())
+            self._channels[topic] = w.register_channel(topic=topic, message_encoding="cdr",
+                                                       schema_id=schemas[typ])
+            self._seq[topic] = 0
+        self._writer = w
+        return self
+
+    def __enter__(self) -> ExperimentLog:
+        return self.open()
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _write(self, topic: str, msg: Any, log_time: int | None = None) -> None:
+        if self._writer is None:
+            err = f"{self.path}: log is not open"
+            raise BagError(err)
+        data = self._ts.serialize_cdr(msg, _TYPES[topic])
+        now = time.time_ns() if log_time is None else log_time
+        self._writer.add_message(channel_id=self._channels[topic], log_time=now, publish_time=now,
+                                 data=bytes(data), sequence=self._seq[topic])
+        self._seq[topic] += 1
+
+    def write_command(self, q: NDArray[np.float64], stamp: float) -> None:
+        """Log one commanded configuration [rad] with header time ``stamp`` [s]."""
+        self._write(COMMANDED_TOPIC, joint_state_msg(self._ts, JointState(stamp, self.joint_names, q)))
+
+    def write_state(self, state: JointState) -> None:
+        """Log one measured state."""
+        self._write(MEASURED_TOPIC, joint_state_msg(self._ts, state))
+
+    def write_lateness(self, lateness: NDArray[np.float64], t0_ns: int, dt: float) -> None:
+        """Log cycle lateness values [s]; cycle k at ``t0_ns + k * dt``."""
+        F = self._ts.types["std_msgs/msg/Float64"]
+        for k, v in enumerate(np.asarray(lateness, dtype=np.float64)):
+            self._write(LATENESS_TOPIC, F(data=float(v)), t0_ns + int(round(k * dt * 1e9)))
+
+    def cycle_recorder(self, dt: float) -> Callable[[int, NDArray[np.float64], JointState | None], None]:
+        """An ``on_cycle`` hook for :class:`~sloshlab.execution.streamer.Streamer`."""
+        wall0 = time.time()
+        self._t0_ns = time.time_ns()
+
+        def record(k: int, q: NDArray[np.float64], fb: JointState | None) -> None:
+            self.write_command(q, wall0 + k * dt)
+            if fb is not None and fb is not self._last_feedback:
+                self._last_feedback = fb
+                self.write_state(fb)
+
+        return record
+
+    def write_stats(self, result: Any, lateness: NDArray[np.float64] | None = None,
+                    dt: float = 0.002) -> None:
+        """Log the stream result (status, reason, lateness statistics)."""
+        T = self._ts.types
+        if lateness is not None:
+            self.write_lateness(lateness, getattr(self, "_t0_ns", time.time_ns()), dt)
+        kv = T["diagnostic_msgs/msg/KeyValue"]
+        values = [kv(key="status", value=str(result.status)), kv(key="reason", value=str(result.reason)),
+                  kv(key="n_sent", value=str(result.n_sent)), kv(key="progress_s", value=f"{result.progress:.6f}")]
+        values += [kv(key=f"lateness_{k}", value=repr(float(v))) for k, v in result.stats.items()]
+        level = 0 if result.status == "succeeded" else (1 if result.status == "canceled" else 2)
+        status = T["diagnostic_msgs/msg/DiagnosticStatus"](
+            level=level, name="sloshlab/streamer", message=str(result.reason or result.status),
+            hardware_id="", values=values)
+        now = time.time()
+        header = T["std_msgs/msg/Header"](stamp=_time_msg(self._ts, now), frame_id="")
+        self._write(STATS_TOPIC, T["diagnostic_msgs/msg/DiagnosticArray"](header=header, status=[status]))
+
+    def close(self) -> None:
+        """Finish and close the file."""
+        if self._writer is not None:
+            self._writer.finish()
+            self._writer = None
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+
+@dataclass(slots=True)
+class LogData:
+    """Content of an experiment log (time-first arrays, SI units).
+
+    Attributes
+    ----------
+    commanded_t, measured_t : ndarray, shape (n,)
+        Header stamps [s].
+    commanded_q, measured_q : ndarray, shape (n, n_joints)
+        Positions [rad].
+    lateness : ndarray, shape (n_cycles,)
+        [s].
+    stats : dict of str to str
+        The last stream_stats status' key-values.
+    topics : dict of str to int
+        Message count per topic.
+    """
+
+    commanded_t: NDArray[np.float64]
+    commanded_q: NDArray[np.float64]
+    measured_t: NDArray[np.float64]
+    measured_q: NDArray[np.float64]
+    lateness: NDArray[np.float64]
+    stats: dict[str, str] = field(default_factory=dict)
+    topics: dict[str, int] = field(default_factory=dict)
+
+
+def read_log(path: str | Path) -> LogData:
+    """Read an experiment log (or any MCAP/rosbag with those topics) with rosbags.
+
+    Raises
+    ------
+    BagError
+        When the file is missing or not a readable bag.
+    """
+    p = Path(path)
+    if not p.exists():
+        msg = f"{p}: no such log file"
+        raise BagError(msg)
+    highlevel = require("rosbags.highlevel", extra="ros", purpose="sloshlab.execution.log")
+    ts = typestore()
+    cmd_t: list[float] = []
+    cmd_q: list[Any] = []
+    meas_t: list[float] = []
+    meas_q: list[Any] = []
+    late: list[float] = []
+    stats: dict[str, str] = {}
+    topics: dict[str, int] = {}
+    try:
+        with highlevel.AnyReader([p], default_typestore=ts) as reader:
+            for conn in reader.connections:
+                topics[conn.topic] = topics.get(conn.topic, 0)
+            for conn, _t, raw in reader.messages():
+                topics[conn.topic] += 1
+                if conn.topic not in _TYPES:
+                    continue
+                m = reader.deserialize(raw, conn.msgtype)
+                if conn.topic in (COMMANDED_TOPIC, MEASURED_TOPIC):
+                    st = m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+                    (cmd_t if conn.topic == COMMANDED_TOPIC else meas_t).append(st)
+                    (cmd_q if conn.topic == COMMANDED_TOPIC else meas_q).append(np.asarray(m.position))
+                elif conn.topic == LATENESS_TOPIC:
+                    late.append(float(m.data))
+                else:
+                    for s in m.status:
+                        stats = {v.key: v.value for v in s.values}
+    except Exception as err:  # rosbags raises several reader errors
+        if isinstance(err, BagError):
+            raise
+        msg = f"{p}: cannot read as MCAP/rosbag ({type(err).__name__}: {err})"
+        raise BagError(msg) from err
+
+    def arr(rows: list[Any]) -> NDArray[np.float64]:
+        return np.array(rows, dtype=np.float64) if rows else np.zeros((0, 0))
+
+    return LogData(np.array(cmd_t), arr(cmd_q), np.array(meas_t), arr(meas_q), np.array(late), stats, topics)
+
+
+def summarize_log(path: str | Path) -> str:
+    """A short human-readable summary of an experiment log (degrees, ms at the edge)."""
+    d = read_log(path)
+    lines = [f"{path}"]
+    for topic, n in sorted(d.topics.items()):
+        lines.append(f"  {topic}: {n} messages")
+    if d.commanded_t.size:
+        span = d.commanded_t[-1] - d.commanded_t[0]
+        lines.append(f"  commanded: {d.commanded_t.size} samples over {span:.3f} s")
+        if d.commanded_t.size > 1:
+            v = np.abs(np.diff(d.commanded_q, axis=0)) / np.diff(d.commanded_t)[:, None]
+            lines.append("  peak commanded speed [deg/s]: "
+                         + " ".join(f"{x:.1f}" for x in np.degrees(v.max(axis=0))))
+    if d.measured_t.size:
+        lines.append(f"  measured: {d.measured_t.size} states")
+        if d.commanded_q.size and d.measured_q.shape[1] == d.commanded_q.shape[1]:
+            err = np.abs(d.measured_q[-1] - d.commanded_q[-1])
+            lines.append(f"  final |measured - commanded| max: {np.degrees(err.max()):.4f} deg")
+    if d.lateness.size:
+        lines.append(f"  lateness: p50 {np.percentile(d.lateness, 50) * 1e6:.0f} us, "
+                     f"p99 {np.percentile(d.lateness, 99) * 1e3:.3f} ms, max {d.lateness.max() * 1e3:.3f} ms")
+    if d.stats:
+        lines.append(f"  status: {d.stats.get('status', '?')}"
+                     + (f" ({d.stats['reason']})" if d.stats.get("reason") else ""))
+    return "\n".join(lines)

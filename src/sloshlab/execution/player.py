@@ -1,0 +1,183 @@
+"""The thesis' CSV player: stream a joint CSV to a driver or controller at 500 Hz.
+
+:func:`stream_joint_csv` reads the file, waits for the current joint state, refuses the
+file unless it starts there and passes
+:func:`~sloshlab.execution.core.validate_trajectory`, waits for the receiver to
+connect, and streams it with :class:`~sloshlab.execution.streamer.Streamer` (feedback
+watchdog; on ROS 1 also a master monitor). Backends:
+
+* ``"ros1"``: sensor_msgs/JointState on ``/comau_smart_six/joint_command``, feedback on
+  ``/comau_smart_six/joint_states`` (Debian's rospy);
+* ``"dds"``: the same topics as ROS 2 sees them (``rt/...``) through Cyclone DDS, or
+  with ``controller=...`` std_msgs/Float64MultiArray on ``/<controller>/commands`` and
+  feedback on ``/joint_states`` (the thesis' Gazebo set-up, §3.1.4);
+* ``"ros2"``: the same through rclpy, where it is installed.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sloshlab.errors import ConfigError
+from sloshlab.execution.core import (
+    DRIVER_COMMAND_TOPIC,
+    DRIVER_STATE_TOPIC,
+    JOINT_STATES_TOPIC,
+    controller_commands_topic,
+    validate_trajectory,
+)
+from sloshlab.execution.streamer import StreamConfig, Streamer, StreamResult
+
+__all__ = ["BACKENDS", "PlayResult", "stream_joint_csv"]
+
+BACKENDS = ("ros1", "dds", "ros2")
+
+
+@dataclass(slots=True)
+class PlayResult:
+    """What :func:`stream_joint_csv` did.
+
+    Attributes
+    ----------
+    result : StreamResult
+    q_start : ndarray, shape (6,)
+        The measured configuration the stream started from [rad].
+    n_feedback : int
+        Joint states received.
+    """
+
+    result: StreamResult
+    q_start: NDArray[np.float64]
+    n_feedback: int
+
+
+def _endpoints(backend: str, *, joint_names: tuple[str, ...], command_topic: str | None,
+               state_topic: str | None, controller: str | None, degrees: bool) -> tuple[Any, Any, Any, list[Any]]:
+    if backend not in BACKENDS:
+        msg = f"unknown backend {backend!r}; expected one of {list(BACKENDS)}"
+        raise ConfigError(msg)
+    if controller is not None:
+        cmd_topic = command_topic or controller_commands_topic(controller)
+        st_topic = state_topic or JOINT_STATES_TOPIC
+    else:
+        cmd_topic = command_topic or DRIVER_COMMAND_TOPIC
+        st_topic = state_topic or DRIVER_STATE_TOPIC
+    if controller is not None and degrees:
+        msg = "--degrees applies to the driver's JointState topic, not to a controller's commands"
+        raise ConfigError(msg)
+    if backend == "ros1":
+        from sloshlab.execution import ros1 as tr
+
+        tr.init_node("sloshlab_stream")
+        monitor = tr.MasterMonitor()
+        health = monitor.problem
+        closers: list[Any] = [monitor]
+    elif backend == "dds":
+        from sloshlab.execution import dds as tr  # type: ignore[no-redef]
+
+        health = None
+        closers = []
+    else:
+        from sloshlab.execution import ros2 as tr  # type: ignore[no-redef]
+
+        health = None
+        closers = []
+    source = tr.JointStateSubscriber(st_topic, degrees=degrees)
+    if controller is not None:
+        sink = tr.CommandArrayPublisher(cmd_topic)
+    else:
+        sink = tr.JointStatePublisher(cmd_topic, joint_names, degrees=degrees)
+    return sink, source, health, [*closers, source, sink]
+
+
+def stream_joint_csv(
+    path: str | Path,
+    *,
+    backend: str = "ros1",
+    robot_name: str = "smartsix",
+    command_topic: str | None = None,
+    state_topic: str | None = None,
+    controller: str | None = None,
+    degrees: bool = False,
+    stream_config: StreamConfig | None = None,
+    start_tolerance: float | None = None,
+    connect_timeout: float = 5.0,
+    log_path: str | Path | None = None,
+    q_offset: NDArray[np.float64] | None = None,
+    on_ready: Callable[[Streamer], None] | None = None,
+) -> PlayResult:
+    """Stream a joint CSV (``t,q1..q6`` or ``q1..q6`` [rad]) to the robot.
+
+    Parameters
+    ----------
+    path : str or Path
+    backend : {"ros1", "dds", "ros2"}
+    robot_name : str
+    command_topic, state_topic : str, optional
+        Override the topics (defaults in the module docstring).
+    controller : str, optional
+        Stream std_msgs/Float64MultiArray to ``/<controller>/commands`` instead.
+    degrees : bool
+        The driver topics carry degrees (the lab's old driver).
+    stream_config : StreamConfig, optional
+        Overrun policy (default: stop safely), watchdog, ...
+    start_tolerance : float, optional
+        [rad]; default 0.1 deg.
+    connect_timeout : float
+        How long to wait for the joint state and for the receiver [s].
+    log_path : str or Path, optional
+        Write an MCAP experiment log (:mod:`sloshlab.execution.log`).
+    q_offset : array-like, shape (6,), optional
+        Passed to :func:`~sloshlab.trajectory.io.read_joint_csv`.
+    on_ready : callable, optional
+        Called with the :class:`Streamer` just before it runs (e.g. to cancel it).
+
+    Raises
+    ------
+    DataFileError, ExecutionError, RosError, ConfigError
+    """
+    from sloshlab.robots import get_robot
+    from sloshlab.trajectory.io import read_joint_csv
+
+    robot = get_robot(robot_name)
+    traj_in = read_joint_csv(path, q_offset=q_offset)
+    sink, source, health, closers = _endpoints(
+        backend, joint_names=tuple(robot.joint_names), command_topic=command_topic,
+        state_topic=state_topic, controller=controller, degrees=degrees)
+    log = None
+    try:
+        state = source.wait_for_state(connect_timeout)
+        q_now = state.ordered(robot.joint_names)
+        kwargs: dict[str, Any] = {}
+        if start_tolerance is not None:
+            kwargs["start_tolerance"] = start_tolerance
+        traj = validate_trajectory(robot, traj_in.t, traj_in.q, q_current=q_now, source=str(path),
+                                   **kwargs)
+        sink.wait_for_subscribers(1, connect_timeout)
+        time.sleep(0.05)  # let a fresh connection settle before the first sample
+        on_cycle = None
+        if log_path is not None:
+            from sloshlab.execution.log import ExperimentLog
+
+            log = ExperimentLog(log_path, joint_names=robot.joint_names).open()
+            on_cycle = log.cycle_recorder(traj.dt)
+        st = Streamer(traj, sink, robot, source=source, config=stream_config, health=health,
+                      on_cycle=on_cycle)
+        if on_ready is not None:
+            on_ready(st)
+        res = st.run()
+        if log is not None:
+            log.write_stats(res, st.stats.values, traj.dt)
+        return PlayResult(result=res, q_start=q_now, n_feedback=int(getattr(source, "count", 0)))
+    finally:
+        if log is not None:
+            log.close()
+        for c in closers:
+            c.close()
