@@ -301,3 +301,22 @@ def test_imports_stay_light() -> None:
         "assert not bad, bad\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_validate_peak_applies_the_lab_offsets(matrix_dir: Path) -> None:
+    from sloshlab.analysis import align_peak
+    from sloshlab.analysis.validation import LAB_DELTA_FRAMES
+
+    res = validate(
+        matrix_dir,
+        models=["L1"],
+        patterns=["TRD_2D_0.3m_2.[24]*"],
+        method="peak",
+        progress=False,
+    )
+    for c in res.comparisons:
+        (r,) = c.results
+        plain = align_peak(c.measured, r.model).shift
+        delta = LAB_DELTA_FRAMES.get(c.name, 0)
+        assert r.alignment.shift == pytest.approx(plain + delta / 60.0, abs=1e-9)
+    assert LAB_DELTA_FRAMES["TRD_2D_0.3m_2.2s_270deg"] == -5  # antisloshing.md §1.6

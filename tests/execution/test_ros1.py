@@ -44,7 +44,7 @@ def test_pub_sub_roundtrip_in_degrees(ros_node, robot):
     sub_deg = ros1.JointStateSubscriber("/sloshlab_test/js", degrees=True)
     sub_raw = ros1.JointStateSubscriber("/sloshlab_test/js", callback=got.append)
     pub = ros1.JointStatePublisher("/sloshlab_test/js", robot.joint_names, degrees=True)
-    pub.wait_for_subscribers(2, 5.0)
+    pub.wait_for_subscribers(1, 5.0)  # one node: one connection for both subscribers
     time.sleep(0.2)
     q = np.array([0.1, -0.2, 0.3, -0.4, 0.5, -0.6])
     for k in range(50):

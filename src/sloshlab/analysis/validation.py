@@ -32,6 +32,8 @@ from sloshlab.analysis.series import Series, read_series_csv
 from sloshlab.errors import ConfigError, DataFileError, SloshlabError
 
 __all__ = [
+    "LAB_DELTA_FRAMES",
+    "LAB_Q0_2024",
     "MotionPair",
     "ValidationResult",
     "find_pairs",
@@ -41,6 +43,17 @@ __all__ = [
 
 #: Start joints of the 2024 campaign [rad] (antisloshing.md §2.3).
 LAB_Q0_2024 = (0.0, -0.1, -1.9, 0.0, -1.8, 3.14)
+#: The lab's manual frame offsets Δ for the peak alignment, per motion
+#: (``sensAnalysisFObj.m`` via antisloshing.md §1.6 and sloshing_models.md §8.1; paper
+#: codes Se2, Se3, Sg2, Sg3, Tc3, Tg3; every other motion has Δ = 0).
+LAB_DELTA_FRAMES = {
+    "LE_2D_0m_5s_900deg": 30,
+    "LE_3D_0m_5s_900deg": -2,
+    "TRD_2D_0.3m_2.2s_270deg": -5,
+    "TRD_3D_0.3m_2.8s_270deg": -1,
+    "Tilt_RD_3D_0.3m_6.5s_30deg": 40,
+    "Tilt_TRD_3D_0.3m_2.5s_30deg": -5,
+}
 
 
 @dataclass(frozen=True, slots=True)
@@ -193,7 +206,9 @@ def validate(
     tool_offset : float, optional
         TCP offset along the flange z [m].
     method, align_on : optional
-        Alignment (see :func:`~sloshlab.analysis.compare`).
+        Alignment (see :func:`~sloshlab.analysis.compare`). With ``method="peak"`` the
+        lab's manual offsets :data:`LAB_DELTA_FRAMES` are applied, and
+        ``align_on="L1"`` reproduces the lab's choice of reference model.
     fps : float or None, optional
         Camera frame rate [Hz] (default: the files' 60 fps clock).
     residual_factor : float, optional
@@ -287,6 +302,7 @@ def validate(
                 "motion": (start, end),
                 "name": pair.name,
             }
+            delta = LAB_DELTA_FRAMES.get(pair.name, 0) if method == "peak" else 0
             ref_shift = None
             if align_on is not None:
                 ref = [s for s in series if s.name == align_on]
@@ -294,7 +310,9 @@ def validate(
                     if not ref:
                         msg = "its prediction failed"
                         raise SloshlabError(msg)
-                    ref_cmp = compare(measured, ref, method=method, **opts)
+                    ref_cmp = compare(
+                        measured, ref, method=method, delta_frames=delta, **opts
+                    )
                     ref_shift = ref_cmp.results[0].alignment.shift
                 except SloshlabError as err:
                     failures.append(
@@ -307,12 +325,13 @@ def validate(
                     )
             results: list[ModelComparison] = []
             meas_used = measured
-            for (
-                s
-            ) in series:  # one model at a time, so one bad model cannot sink the rest
+            # one model at a time, so that one bad model cannot sink the rest
+            for s in series:
                 try:
                     if ref_shift is None:
-                        c = compare(measured, [s], method=method, **opts)
+                        c = compare(
+                            measured, [s], method=method, delta_frames=delta, **opts
+                        )
                     else:
                         c = compare(
                             measured, [s], method="manual", shift=ref_shift, **opts

@@ -106,6 +106,8 @@ def run_driver_node(
                 alarm_pub.publish(String(data=text))
                 rospy.logwarn("driver alarm: %s", text)
                 n_alarms += 1
+    except KeyboardInterrupt:  # Ctrl-C / SIGINT from roslaunch: a normal shutdown
+        pass
     finally:
         sub.close()
         pub.close()

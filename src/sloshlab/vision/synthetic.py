@@ -261,7 +261,30 @@ _ALPHA_LIQUID = np.array([10.0, 110.0, 280.0])
 _ALPHA_WALL = np.array([18.0, 16.0, 14.0])
 
 
-def _build_scene(rig: SyntheticRig, marker2cam: NDArray[np.float64], ss: int) -> _CameraScene:
+_SCENE_CACHE: dict[bytes, _CameraScene] = {}
+
+
+def _build_scene(
+    rig: SyntheticRig, marker2cam: NDArray[np.float64], ss: int, max_slope: float = 0.5
+) -> _CameraScene:
+    key = b"".join(
+        np.ascontiguousarray(v, dtype=np.float64).tobytes()
+        for v in (rig.intrinsics.camera_matrix, rig.intrinsics.dist_coeffs, marker2cam,
+                  rig.bottom_center, rig.axis,
+                  [rig.intrinsics.width, rig.intrinsics.height, rig.marker_size, rig.marker_id,
+                   rig.radius, rig.fill_height, rig.container_height, rig.wall_thickness,
+                   ss, max_slope, rig.marker2cam_left.sum(), rig.marker2cam_right.sum()])
+    )
+    if key not in _SCENE_CACHE:
+        if len(_SCENE_CACHE) > 8:
+            _SCENE_CACHE.clear()
+        _SCENE_CACHE[key] = _build_scene_impl(rig, marker2cam, ss, max_slope)
+    return _SCENE_CACHE[key]
+
+
+def _build_scene_impl(
+    rig: SyntheticRig, marker2cam: NDArray[np.float64], ss: int, max_slope: float
+) -> _CameraScene:
     intr = rig.intrinsics
     W, H = intr.width, intr.height
     offs = (np.arange(ss) + 0.5) / ss - 0.5
@@ -323,18 +346,27 @@ def _build_scene(rig: SyntheticRig, marker2cam: NDArray[np.float64], ss: int) ->
     wall = np.where(hit_o, (t1o - t0o) - np.maximum(t1i - t0i, 0.0), 0.0)
     color = color * np.exp(-wall[:, None] * _ALPHA_WALL[None, :])
     ss2 = ss * ss
-    dyn_sub = (hit_o & (t1i > t0i)).reshape(H * W, ss2)
-    dyn_pix = np.flatnonzero(dyn_sub.any(axis=1))
+    inside = hit_o & (t1i > t0i)
+    t0 = np.where(inside, t0i, 0.0)
+    t1 = np.where(inside, t1i, 0.0)
+    z_in = o_c[:, 2] + t0 * d_c[:, 2]
+    z_out = o_c[:, 2] + t1 * d_c[:, 2]
+    # the surface stays within h0 +- R * max_slope inside the cylinder: chords entirely
+    # below that band are always full of liquid, chords above it never hold any
+    band = rig.radius * max_slope + 1e-3
+    below = inside & (np.maximum(z_in, z_out) < rig.fill_height - band)
+    seg_len = np.where(inside, t1 - t0, 0.0)
+    color[below] *= np.exp(-seg_len[below, None] * _ALPHA_LIQUID[None, :])
+    dyn = inside & ~below & (np.minimum(z_in, z_out) <= rig.fill_height + band)
+    dyn_pix = np.flatnonzero(dyn.reshape(H * W, ss2).any(axis=1))
     static = color.reshape(H, W, ss2, 3).mean(axis=2)
     sel = (dyn_pix[:, None] * ss2 + np.arange(ss2)[None, :]).ravel()
-    inside = (hit_o & (t1i > t0i))[sel]
-    t0 = np.where(inside, t0i[sel], 0.0)
-    t1 = np.where(inside, t1i[sel], 0.0)
-    p_in = o_c[sel] + t0[:, None] * d_c[sel]
-    p_out = o_c[sel] + t1[:, None] * d_c[sel]
-    return _CameraScene(
-        static, dyn_pix, color[sel].reshape(-1, ss2, 3), p_in, p_out, ss2
-    )
+    keep = dyn[sel]
+    t0s, t1s = np.where(keep, t0[sel], 0.0), np.where(keep, t1[sel], 0.0)
+    p_in = o_c[sel] + t0s[:, None] * d_c[sel]
+    p_out = o_c[sel] + t1s[:, None] * d_c[sel]
+    base = color[sel].reshape(-1, ss2, 3)
+    return _CameraScene(static, dyn_pix, base, p_in, p_out, ss2)
 
 
 def _render(
@@ -550,7 +582,8 @@ def write_synthetic_experiment(
         ("left", rig.marker2cam_left, 0.0, 0.8, None),
         ("right", rig.marker2cam_right, offset, 0.55, 0.35),
     ):
-        scene = _build_scene(rig, T, supersampling)
+        smax = 1.3 * float(np.hypot(*motion.amplitude)) + 0.03
+        scene = _build_scene(rig, T, supersampling, smax)
 
         def frame(k: int, scene: _CameraScene = scene, t_shift: float = t_shift) -> NDArray[np.uint8]:
             tm = t_frames[k] + t_shift
