@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "analysis"))
-from conftest import camera_copy, oscillator_series  # noqa: E402
+from slosh_signals import camera_copy, oscillator_series  # noqa: E402
+
 from sloshlab.analysis import align_peak, align_xcorr  # noqa: E402
 
 

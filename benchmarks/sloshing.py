@@ -17,8 +17,13 @@ import time
 
 import numpy as np
 
-from sloshlab.sloshing import MODEL_NAMES, Container, motion_from_arrays, predict
-from sloshlab.sloshing import predict as predict_mod  # noqa: F401
+from sloshlab.sloshing import (
+    MODEL_NAMES,
+    Container,
+    motion_from_arrays,
+    predict,
+    predict_batch,
+)
 from sloshlab.sloshing.integrate import MODEL_IDS, rk4_batch, solve_adaptive
 from sloshlab.sloshing.predict import _SPECS, _limits, _n_states, _params
 
@@ -37,12 +42,25 @@ def _motion(phase: float = 0.0) -> object:
     th = 4 * np.pi * f + phase
     x = 0.3 * np.sin(th)
     y = 0.3 * np.cos(th) - 0.3
-    acc = np.column_stack([np.gradient(np.gradient(x, dt), dt),
-                           np.gradient(np.gradient(y, dt), dt), 0.5 * fdd])
-    return motion_from_arrays(t, acc, yaw=th, yaw_rate=4 * np.pi * fd, yaw_acc=4 * np.pi * fdd,
-                              tilt=0.3 * np.sin(np.pi * f), tilt_rate=0.3 * np.pi * fd
-                              * np.cos(np.pi * f), tilt_acc=0.3 * np.pi * (fdd * np.cos(np.pi * f)
-                              - np.pi * fd**2 * np.sin(np.pi * f)))
+    acc = np.column_stack(
+        [
+            np.gradient(np.gradient(x, dt), dt),
+            np.gradient(np.gradient(y, dt), dt),
+            0.5 * fdd,
+        ]
+    )
+    return motion_from_arrays(
+        t,
+        acc,
+        yaw=th,
+        yaw_rate=4 * np.pi * fd,
+        yaw_acc=4 * np.pi * fdd,
+        tilt=0.3 * np.sin(np.pi * f),
+        tilt_rate=0.3 * np.pi * fd * np.cos(np.pi * f),
+        tilt_acc=0.3
+        * np.pi
+        * (fdd * np.cos(np.pi * f) - np.pi * fd**2 * np.sin(np.pi * f)),
+    )
 
 
 def _best(fn, repeat: int) -> float:
@@ -56,16 +74,22 @@ def _best(fn, repeat: int) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="skip solve_ivp for slow models")
+    parser.add_argument(
+        "--quick", action="store_true", help="skip solve_ivp for slow models"
+    )
     args = parser.parse_args()
     os.environ.setdefault("NUMBA_NUM_THREADS", str(os.cpu_count() or 1))
     c = Container()
     motion = _motion()
     U = motion.model_inputs()[None]
-    print(f"motion: {DURATION:.0f} s at {FS:.0f} Hz ({U.shape[1]} samples); one core for "
-          f"single motions; {os.cpu_count()} cores for the batch")
-    print(f"{'model':<13}{'rk4 core [ms]':>14}{'predict [ms]':>14}{'x real time':>13}"
-          f"{'solve_ivp [ms]':>16}{'ratio':>9}{'max|d eta| [um]':>17}")
+    print(
+        f"motion: {DURATION:.0f} s at {FS:.0f} Hz ({U.shape[1]} samples); one core for "
+        f"single motions; {os.cpu_count()} cores for the batch"
+    )
+    print(
+        f"{'model':<13}{'rk4 core [ms]':>14}{'predict [ms]':>14}{'x real time':>13}"
+        f"{'solve_ivp [ms]':>16}{'ratio':>9}{'max|d eta| [um]':>17}"
+    )
     for name in MODEL_NAMES:
         spec = _SPECS[name]
         opts = {}
@@ -77,34 +101,44 @@ def main() -> None:
             x0[0, 0] = 1e-4
         mid = MODEL_IDS[spec.rhs]
 
-        def core() -> None:
+        def core(mid=mid, x0=x0, p=p, n_check=n_check, limit=limit) -> None:
             rk4_batch(mid, 0.0, motion.dt, U, x0, p[None], n_check=n_check, limit=limit)
 
         core()
         t_core = _best(core, 20)
         res = predict(motion, c, name, ignore_errors=True)
-        t_pred = _best(lambda: predict(motion, c, name, ignore_errors=True), 5)
+        t_pred = _best(
+            lambda name=name: predict(motion, c, name, ignore_errors=True), 5
+        )
         if args.quick and name not in ("NL2", "P2", "multimode"):
-            print(f"{name:<13}{t_core * 1e3:>14.3f}{t_pred * 1e3:>14.3f}"
-                  f"{DURATION / t_core:>13.0f}{'-':>16}{'-':>9}{'-':>17}")
+            print(
+                f"{name:<13}{t_core * 1e3:>14.3f}{t_pred * 1e3:>14.3f}"
+                f"{DURATION / t_core:>13.0f}{'-':>16}{'-':>9}{'-':>17}"
+            )
             continue
         t0 = time.perf_counter()
-        X, ok, _ = solve_adaptive(mid, motion.t, U[0], x0[0], p, method="RK45", rtol=1e-8,
-                                  atol=1e-12)
+        X, ok, _ = solve_adaptive(
+            mid, motion.t, U[0], x0[0], p, method="RK45", rtol=1e-8, atol=1e-12
+        )
         t_ivp = time.perf_counter() - t0
         ref = predict(motion, c, name, method="adaptive", ignore_errors=True)
-        diff = np.nanmax(np.abs(ref.eta - res.eta)) * 1e6 if res.success and ok else np.nan
+        diff = (
+            np.nanmax(np.abs(ref.eta - res.eta)) * 1e6 if res.success and ok else np.nan
+        )
         note = "" if res.success else "  (rk4 diverged: singular at rest)"
-        print(f"{name:<13}{t_core * 1e3:>14.3f}{t_pred * 1e3:>14.3f}{DURATION / t_core:>13.0f}"
-              f"{t_ivp * 1e3:>16.1f}{t_ivp / t_core:>9.0f}{diff:>17.3f}{note}")
+        print(
+            f"{name:<13}{t_core * 1e3:>14.3f}{t_pred * 1e3:>14.3f}{DURATION / t_core:>13.0f}"
+            f"{t_ivp * 1e3:>16.1f}{t_ivp / t_core:>9.0f}{diff:>17.3f}{note}"
+        )
     # batch of 1000 motions (different phases) on one grid
     B = 1000
     motions = [_motion(phase=2 * np.pi * k / B) for k in range(B)]
     for name in ("NL2", "L2", "P2", "NLtilt", "multimode"):
-        predict_batch = __import__("sloshlab.sloshing", fromlist=["predict_batch"]).predict_batch
         predict_batch(motions[:8], c, name)
         t_b = _best(lambda n=name: predict_batch(motions, c, n), 2)
-        print(f"batch of {B} motions, {name:<9}: {t_b:.3f} s ({B * DURATION / t_b:,.0f}x real time)")
+        print(
+            f"batch of {B} motions, {name:<9}: {t_b:.3f} s ({B * DURATION / t_b:,.0f}x real time)"
+        )
 
 
 if __name__ == "__main__":

@@ -83,9 +83,41 @@ class RosCore:
                 self.stop()
                 raise RuntimeError(f"roscore on port {port} did not start")
             time.sleep(0.1)
+        # roslaunch puts rosmaster and rosout in process groups of their own: note them
+        self.children = self._children()
+
+    def _children(self) -> list[int]:
+        out = subprocess.run(["pgrep", "-P", str(self.proc.pid)], capture_output=True, text=True)
+        return [int(x) for x in out.stdout.split()]
+
+    def _kill_children(self) -> None:
+        for pid in self.children:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        end = time.monotonic() + 5
+        for pid in self.children:
+            while time.monotonic() < end:
+                try:
+                    os.kill(pid, 0)
+                except ProcessLookupError:
+                    break
+                time.sleep(0.02)
+
+    def kill(self) -> None:
+        """Crash the master: SIGKILL to roscore, rosmaster and rosout."""
+        self.children = sorted(set(self.children) | set(self._children()))
+        self._kill_children()
+        try:
+            os.killpg(self.proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        self.proc.wait(5)
 
     def stop(self) -> None:
         if self.proc.poll() is None:
+            self.children = sorted(set(self.children) | set(self._children()))
             # roscore and its children (rosmaster, rosout) share a new session
             os.killpg(self.proc.pid, signal.SIGINT)
             try:
@@ -93,10 +125,7 @@ class RosCore:
             except subprocess.TimeoutExpired:
                 os.killpg(self.proc.pid, signal.SIGKILL)
                 self.proc.wait(5)
-        try:  # children that outlive roscore
-            os.killpg(self.proc.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
+        self._kill_children()  # children that outlive roscore
 
 
 @pytest.fixture(scope="session")

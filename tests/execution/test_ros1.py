@@ -179,18 +179,16 @@ def test_lost_master_aborts_stream(private_roscore, tmp_path, q_start, smooth_mo
     procs.start("driver", "--duration", "60", env=env)
     st = procs.start("stream", str(path), "--overrun", "warn", "--timeout", "20", "--log",
                      str(tmp_path / "lost.mcap"), env=env)
-    # the stream logs; wait for it to be under way (its log grows), then kill the master
-    end = time.monotonic() + 25
-    while time.monotonic() < end:
-        p = tmp_path / "lost.mcap"
-        if p.exists() and p.stat().st_size > 0:
-            break
-        time.sleep(0.05)
+    # wait for the stream to be under way, then crash the master
+    first = st.stdout.readline()
+    assert first.startswith("streaming 2001 samples"), first
     time.sleep(1.0)
-    private_roscore.stop()
-    out, _ = st.communicate(timeout=30)
+    t_kill = time.monotonic()
+    private_roscore.kill()
+    out = first + st.communicate(timeout=30)[0]
     assert st.returncode == 3, out
     assert "ROS master lost" in out
+    assert time.monotonic() - t_kill < 3.0
     from sloshlab.execution.log import read_log
 
     d = read_log(tmp_path / "lost.mcap")

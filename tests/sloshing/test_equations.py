@@ -41,7 +41,9 @@ def _tilt(t: float) -> tuple[float, float, float]:
 
 
 def _inputs(t: float) -> np.ndarray:
-    return np.array([*_Odd(t), *_yaw(t), *_tilt(t)])
+    th, ps = _yaw(t)[0], _tilt(t)[0]
+    return np.array([*_Odd(t), *_yaw(t), *_tilt(t), np.cos(th), np.sin(th), np.cos(ps),
+                     np.sin(ps)])
 
 
 def _eom(pos, rel, V, q: np.ndarray, qd: np.ndarray, t: float) -> np.ndarray:

@@ -167,3 +167,30 @@ def test_parabola_term_is_forced_vortex_rise() -> None:
     res = predict(motion, Container(), "L1")
     np.testing.assert_allclose(res.eta, 0.049**2 * rate**2 / (4 * 9.80665), rtol=1e-12)
     np.testing.assert_allclose(res.extra["eta_translation"], 0.0, atol=1e-15)
+
+
+@pytest.mark.parametrize("model", ["Ltilt", "NLtilt", "Ptilt", "multimode"])
+def test_tilt_compensation_cancels_sloshing_end_to_end(model: str) -> None:
+    # thesis eq. 2.30 / S7: tilting the container axis along -g_apparent = (0, a, g)
+    # keeps the surface at rest relative to the container; tilting the other way doubles
+    # it. Built from sampled TCP poses, so the adapter's signs are checked too.
+    from sloshlab.frames import rot_x, transform_from
+    from sloshlab.sloshing import motion_from_ee
+
+    t = np.arange(0.0, 10.0, DT)
+    f, _, _ = _smooth_step(t, 0.0, 5.0)
+    a = 2.0 * f
+    y = np.cumsum(np.cumsum(a) * DT) * DT
+    pos = np.column_stack([np.zeros_like(t), y, np.zeros_like(t)])
+    c = Container(n_modes=20)
+    opts = {"n_modes": 20} if model == "multimode" else {}
+    ref = c.radius * 2.0 / c.g  # R tan(atan(a/g)) for the upright container
+    for sign, expected in ((1.0, 0.0), (-1.0, 2.0)):
+        psi = -sign * np.arctan(a / c.g)  # R_x(psi) z = (0, -sin psi, cos psi)
+        motion = motion_from_ee(t, transform_from(rot_x(psi), pos))
+        eta_end = predict(motion, c, model, **opts).eta[-1]
+        if expected == 0.0:
+            assert eta_end < 0.01 * ref
+        else:
+            # single-mode NL SMD carries only 2/(xi^2-1) of the rigid-tilt part
+            assert eta_end == pytest.approx(2.0 * ref, rel=0.2 if model == "NLtilt" else 0.05)

@@ -264,12 +264,12 @@ def align_peak(measured: Series, model: Series, *, delta_frames: int = 0) -> Ali
         ``method = "peak"``, ``stderr = None``.
     """
     fs_e = 1.0 / _camera_step(measured)
-    fs_m = 1.0 / model.dt
     k_e = int(np.argmax(measured.eta))
     k_m = int(np.argmax(model.eta))
-    k0, _ = thesis_peak_window(
-        k_e, k_m, model.t.size, fs_e, fs_m, delta_frames=delta_frames
-    )
+    # eq. 4.7 with the model's own clock (t_M = k̂_M / f_sM on a regular one; exact on
+    # an irregular one), then eq. 4.8 as in thesis_peak_window
+    t_m = float(model.t[k_m] - model.t[0])
+    k0 = round(k_e - t_m * fs_e) + int(delta_frames)
     shift = float(measured.t[0] + k0 / fs_e - model.t[0])
     r, n = correlation_at(measured, model, shift)
     return Alignment(shift, "peak", None, r, n)
@@ -285,15 +285,19 @@ def align_xcorr(
 ) -> Alignment:
     """Align by normalised cross-correlation, refined by least squares.
 
-    1. The model is resampled (linear interpolation) onto a grid with the camera step.
-    2. For every integer frame lag the Pearson correlation over the overlap is
-       computed (FFT-free sums, O(N M)); lags whose overlap is shorter than
-       ``min_overlap`` of the shorter series are excluded.
-    3. The best lag is refined by a parabola through the neighbouring lags, then by
-       minimising ``sum (eta_E - a eta_M(t - s) - b)^2`` over ``s`` within ±1 frame,
-       with ``a, b`` solved in closed form (the model at its own rate).
+    1. The model is resampled (linear interpolation) onto the camera step at four
+       sub-frame phases, so that shifts are searched on a quarter-frame grid: the
+       correlation lobe of a ~3 Hz |η| is only a few frames wide.
+    2. For every lag the Pearson correlation over the overlap is computed (running
+       sums, O(N M)); lags whose overlap is shorter than ``min_overlap`` of the
+       shorter series are excluded.
+    3. The three best distinct lobes (maxima more than 3 frames apart) are refined by
+       minimising ``sum (eta_E - a eta_M(t - s) - b)^2`` over ``s`` within ±half a
+       frame, with ``a, b`` solved in closed form and the model at its own rate; the
+       lobe with the highest final correlation wins, the next is the runner-up.
     4. ``stderr = sqrt(sigma^2 / (a^2 sum eta_M'(t - s)^2))`` with ``sigma^2`` the
-       residual variance.
+       residual variance (white residuals assumed: a lower bound for an imperfect
+       model).
 
     Parameters
     ----------
@@ -306,7 +310,7 @@ def align_xcorr(
     min_overlap : float, optional
         Minimum overlap as a fraction of the shorter series, in (0, 1].
     refine : bool, optional
-        If False, stop after the parabolic refinement (``stderr`` is then None).
+        If False, stop at the quarter-frame grid (``stderr`` is then None).
 
     Returns
     -------
@@ -386,7 +390,9 @@ def align_xcorr(
     for i in idx:
         s0 = float(shifts[i])
         if refine:
-            s, err, gain = _refine_ls(measured, model, s0, step, bounds=shift_bounds)
+            s, err, gain = _refine_ls(
+                measured, model, s0, 2 * step, bounds=shift_bounds
+            )
         else:
             s, err, gain = s0, None, None
         rr, nn = correlation_at(measured, model, s)
@@ -413,9 +419,8 @@ def _xcorr_curve(
     n_e = y.size
     # lag L: model sample j sits on measured sample j + L; L in [-(n_m-1), n_e-1]
     lags = np.arange(-(n_m - 1), n_e)
-    cross = np.correlate(
-        y, x, mode="full"
-    )  # cross[k] = sum_j y[j+L] x[j], L = k-(n_m-1)
+    # cross[k] = sum_j y[j + L] x[j] with L = k - (n_m - 1)
+    cross = np.correlate(y, x, mode="full")
     cx = np.concatenate([[0.0], np.cumsum(x)])
     cx2 = np.concatenate([[0.0], np.cumsum(x * x)])
     cy = np.concatenate([[0.0], np.cumsum(y)])

@@ -24,6 +24,7 @@ __all__ = [
     "Repair",
     "Series",
     "check_unit_consistency",
+    "read_predictions",
     "read_series_csv",
     "repair_gaps",
     "write_series_csv",
@@ -40,6 +41,9 @@ UNIT_RATIO_LIMIT = 200.0
 _TIME_COLUMNS = ("t_frame_over_60_s", "t_s", "time_s", "t", "time")
 #: Scale from the unit suffix of an eta column to metres.
 _UNIT_SCALE = {"mm": 1e-3, "m": 1.0}
+#: Height columns recognised by name, with their scale to metres. ``eta`` without a unit
+#: is SI, the house rule and what ``sloshlab predict`` writes.
+_EXACT_HEIGHT = {"eta_mm": 1e-3, "eta_m": 1.0, "eta": 1.0, "eta_sim_m": 1.0}
 
 
 @dataclass(frozen=True, slots=True)
@@ -295,40 +299,143 @@ def repair_gaps(
 
 def _parse_header(
     header: list[str], path: Path
-) -> tuple[int | None, int | None, int, float]:
+) -> tuple[int | None, int | None, list[tuple[int, str | None, float]]]:
+    """Time columns and the height column(s) ``(index, model name or None, scale)``."""
     names = [h.strip().lower() for h in header]
     frame_col = names.index("frame") if "frame" in names else None
     time_col = next((names.index(c) for c in _TIME_COLUMNS if c in names), None)
+    if frame_col is None and time_col is None:
+        msg = (
+            f"{path}: no time column; expected one of frame, "
+            f"{', '.join(_TIME_COLUMNS)} (got {header})"
+        )
+        raise DataFileError(msg)
     eta_cols = [i for i, n in enumerate(names) if n.startswith("eta")]
     if not eta_cols:
         msg = (
             f"{path}: no sloshing-height column; expected a header with a column named "
-            f"eta_mm or eta_m (got {header})"
+            f"eta_mm, eta_m or eta [m] (got {header})"
         )
         raise DataFileError(msg)
-    if len(eta_cols) > 1:
-        exact = [i for i in eta_cols if names[i] in ("eta_mm", "eta_m")]
-        if len(exact) != 1:
-            cols = [header[i] for i in eta_cols]
-            msg = f"{path}: several height columns {cols}; keep one"
+    exact = [i for i in eta_cols if names[i] in _EXACT_HEIGHT]
+    if len(exact) == 1:
+        return frame_col, time_col, [(exact[0], None, _EXACT_HEIGHT[names[exact[0]]])]
+    if len(exact) > 1:
+        cols = [header[i] for i in exact]
+        msg = f"{path}: several height columns {cols}; keep one"
+        raise DataFileError(msg)
+    # `sloshlab predict --model all`: eta_<MODEL> next to direction_rad_<MODEL> [m]
+    models: list[tuple[int, str | None, float]] = [
+        (i, header[i].strip()[4:], 1.0)
+        for i in eta_cols
+        if f"direction_rad_{names[i][4:]}" in names
+    ]
+    if models:
+        return frame_col, time_col, models
+    unit_cols = [i for i in eta_cols if names[i].rsplit("_", 1)[-1] in _UNIT_SCALE]
+    if len(unit_cols) == 1:
+        i = unit_cols[0]
+        return (
+            frame_col,
+            time_col,
+            [(i, None, _UNIT_SCALE[names[i].rsplit("_", 1)[-1]])],
+        )
+    if len(unit_cols) > 1:
+        cols = [header[i] for i in unit_cols]
+        msg = f"{path}: several height columns {cols}; keep one"
+        raise DataFileError(msg)
+    msg = (
+        f"{path}: height column(s) {[header[i] for i in eta_cols]} do not say their "
+        "unit; name the column eta_mm or eta_m (eta alone means metres)"
+    )
+    raise DataFileError(msg)
+
+
+def _read_rows(path: Path) -> list[list[str]]:
+    try:
+        with path.open(newline="") as fh:
+            rows = list(csv.reader(fh))
+    except OSError as err:
+        msg = f"cannot read {path}: {err.strerror or err}"
+        raise DataFileError(msg) from err
+    rows = [r for r in rows if r and any(c.strip() for c in r)]
+    if len(rows) < 3:
+        msg = f"{path}: expected a header and two or more data rows, got {len(rows)}"
+        raise DataFileError(msg)
+    return rows
+
+
+def _column(
+    rows: list[list[str]], col: int, path: Path, what: str
+) -> NDArray[np.float64]:
+    out = np.empty(len(rows) - 1)
+    for k, row in enumerate(rows[1:]):
+        cell = row[col].strip() if col < len(row) else ""
+        if cell == "" or cell.lower() == "nan":
+            out[k] = math.nan
+            continue
+        try:
+            out[k] = float(cell)
+        except ValueError as err:
+            msg = (
+                f"{path}, line {k + 2}, column {rows[0][col]!r}: {what} {cell!r} "
+                "is not a number"
+            )
+            raise DataFileError(msg) from err
+    return out
+
+
+def _read_all(
+    path: str | Path,
+    *,
+    fps: float | None,
+    repair: bool,
+    max_gap: float,
+) -> list[Series]:
+    path = Path(path)
+    if fps is not None and not fps > 0:
+        msg = f"fps must be > 0 Hz, got {fps}"
+        raise ConfigError(msg)
+    rows = _read_rows(path)
+    frame_col, time_col, heights = _parse_header(rows[0], path)
+    use_frame = frame_col is not None and (fps is not None or time_col is None)
+    tcol = frame_col if use_frame else time_col
+    assert tcol is not None
+    t_raw = _column(rows, tcol, path, "time")
+    if use_frame:
+        t_raw = t_raw / (60.0 if fps is None else fps)  # 60: the lab cameras' nominal
+    bad_t = np.flatnonzero(~np.isfinite(t_raw))
+    if bad_t.size:
+        msg = f"{path}, line {int(bad_t[0]) + 2}: the time is missing or not finite"
+        raise DataFileError(msg)
+    out = []
+    for col, model, scale in heights:
+        eta = _column(rows, col, path, "height")
+        label = f"{path}" if model is None else f"{path} column {rows[0][col]!r}"
+        try:
+            if repair:
+                t, eta, rep = repair_gaps(t_raw, eta, max_gap=max_gap, label=label)
+            else:
+                t, rep = t_raw, Repair()
+            series = Series(
+                t,
+                eta * scale,
+                model or path.stem,
+                str(path),
+                rep if rep.changed else None,
+            )
+        except ShapeError as err:
+            raise DataFileError(str(err)) from err
+        peak = float(np.max(np.abs(series.eta)))
+        if peak > MAX_PLAUSIBLE_ETA:
+            msg = (
+                f"{path}: |eta| reaches {peak:.4g} m in column {rows[0][col]!r}, above "
+                f"the plausible {MAX_PLAUSIBLE_ETA} m; are the values in mm but "
+                "labelled m?"
+            )
             raise DataFileError(msg)
-        eta_cols = exact
-    eta_col = eta_cols[0]
-    unit = names[eta_col].rsplit("_", 1)[-1] if "_" in names[eta_col] else ""
-    if unit not in _UNIT_SCALE:
-        msg = (
-            f"{path}: column {header[eta_col]!r} does not say its unit; "
-            "name it eta_mm or eta_m"
-        )
-        raise DataFileError(msg)
-    if frame_col is None and time_col is None:
-        msg = (
-            f"{path}: no time column; expected one of frame, "
-            f"{', '.join(_TIME_COLUMNS)} "
-            f"(got {header})"
-        )
-        raise DataFileError(msg)
-    return frame_col, time_col, eta_col, _UNIT_SCALE[unit]
+        out.append(series)
+    return out
 
 
 def read_series_csv(
@@ -339,12 +446,14 @@ def read_series_csv(
     repair: bool = True,
     max_gap: float = 0.25,
 ) -> Series:
-    """Read a sloshing-height CSV with a header naming time and unit.
+    """Read one sloshing-height series from a CSV with a header.
 
     Recognised columns: time ``frame`` (with ``fps``), ``t_frame_over_60_s``, ``t_s``,
-    ``time_s``, ``t``; height ``eta_mm`` [mm] or ``eta_m`` / ``eta_sim_m`` [m]. The
-    lab's measured files (``frame,t_stored_s,t_frame_over_60_s,eta_mm``) and the CSVs
-    written by :func:`write_series_csv` both work. Empty cells and ``nan`` are missing.
+    ``time_s``, ``t``; height ``eta_mm`` [mm], ``eta_m`` or ``eta_sim_m`` [m], or
+    ``eta`` [m] (SI when the name carries no unit, as ``sloshlab predict`` writes it).
+    The lab's measured files (``frame,t_stored_s,t_frame_over_60_s,eta_mm``), the CSVs
+    of ``sloshlab predict`` and of :func:`write_series_csv` all work. Empty cells and
+    ``nan`` are missing values.
 
     Parameters
     ----------
@@ -369,74 +478,37 @@ def read_series_csv(
     Raises
     ------
     DataFileError
-        Missing file, missing or ambiguous columns, a cell that is not a number (with
-        its row), a hole that cannot be repaired, a non-increasing time, or heights too
-        large to be metres (a mm column labelled m).
+        Missing file, missing or ambiguous columns (a file with several models: use
+        :func:`read_predictions`), a cell that is not a number (with its line), a hole
+        that cannot be repaired, a non-increasing time, or heights too large to be
+        metres (a mm column labelled m).
     """
-    path = Path(path)
-    if fps is not None and not fps > 0:
-        msg = f"fps must be > 0 Hz, got {fps}"
-        raise ConfigError(msg)
-    try:
-        with path.open(newline="") as fh:
-            rows = list(csv.reader(fh))
-    except OSError as err:
-        msg = f"cannot read {path}: {err.strerror or err}"
-        raise DataFileError(msg) from err
-    rows = [r for r in rows if r and any(c.strip() for c in r)]
-    if len(rows) < 3:
-        msg = f"{path}: expected a header and two or more data rows, got {len(rows)}"
-        raise DataFileError(msg)
-    frame_col, time_col, eta_col, scale = _parse_header(rows[0], path)
-    use_frame = frame_col is not None and (fps is not None or time_col is None)
-    tcol = frame_col if use_frame else time_col
-    assert tcol is not None
-    if use_frame and fps is None:
-        fps = 60.0  # the lab cameras' nominal rate
-    t = np.empty(len(rows) - 1)
-    eta = np.empty(len(rows) - 1)
-    for k, row in enumerate(rows[1:]):
-        line = k + 2
-        for col, out, what in ((tcol, t, "time"), (eta_col, eta, "height")):
-            cell = row[col].strip() if col < len(row) else ""
-            if cell == "" or cell.lower() == "nan":
-                out[k] = math.nan
-                continue
-            try:
-                out[k] = float(cell)
-            except ValueError as err:
-                msg = (
-                    f"{path}, line {line}, column {rows[0][col]!r}: {what} {cell!r} "
-                    "is not a number"
-                )
-                raise DataFileError(msg) from err
-    if use_frame:
-        assert fps is not None
-        t = t / fps
-    label = str(path)
-    bad_t = np.flatnonzero(~np.isfinite(t))
-    if bad_t.size:
-        msg = f"{path}, line {int(bad_t[0]) + 2}: the time is missing or not finite"
-        raise DataFileError(msg)
-    try:
-        if repair:
-            t, eta, rep = repair_gaps(t, eta, max_gap=max_gap, label=label)
-        else:
-            rep = Repair()
-        series = Series(
-            t, eta * scale, name or path.stem, str(path), rep if rep.changed else None
-        )
-    except ShapeError as err:
-        raise DataFileError(str(err)) from err
-    peak = float(np.max(np.abs(series.eta)))
-    if peak > MAX_PLAUSIBLE_ETA:
+    series = _read_all(path, fps=fps, repair=repair, max_gap=max_gap)
+    if len(series) > 1:
         msg = (
-            f"{path}: |eta| reaches {peak:.4g} m in column {rows[0][eta_col]!r}, "
-            "above the "
-            f"plausible {MAX_PLAUSIBLE_ETA} m; are the values in mm but labelled m?"
+            f"{path}: holds {len(series)} models ({', '.join(s.name for s in series)}); "
+            "read it with read_predictions"
         )
         raise DataFileError(msg)
-    return series
+    (one,) = series
+    return one if name is None else Series(one.t, one.eta, name, one.source, one.repair)
+
+
+def read_predictions(
+    path: str | Path, *, repair: bool = True, max_gap: float = 0.25
+) -> list[Series]:
+    """Read every model series of a prediction CSV.
+
+    A file with one height column gives one series named after the file stem; the
+    output of ``sloshlab predict --model all`` (``eta_<MODEL>`` next to
+    ``direction_rad_<MODEL>``, in m) gives one series per model, named ``<MODEL>``.
+    Other rules as :func:`read_series_csv`.
+
+    Returns
+    -------
+    list of Series
+    """
+    return _read_all(path, fps=None, repair=repair, max_gap=max_gap)
 
 
 def write_series_csv(path: str | Path, series: Series) -> Path:

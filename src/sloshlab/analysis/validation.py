@@ -79,7 +79,8 @@ class ValidationResult:
     models : tuple of str
         Models that were run.
     timings : dict
-        Seconds spent predicting and comparing.
+        Seconds spent reading motions (``motion_s``), predicting (``predict_s``, the
+        first call includes the models' JIT compilation) and comparing.
     """
 
     comparisons: tuple[Comparison, ...]
@@ -255,11 +256,12 @@ def validate(
     bar = _progress(len(pairs) * len(names), progress)
     comparisons: list[Comparison] = []
     failures: list[tuple[str, str, str]] = []
-    timings = {"predict_s": 0.0, "compare_s": 0.0}
+    timings = {"motion_s": 0.0, "predict_s": 0.0, "compare_s": 0.0}
     try:
         for pair in pairs:
             if bar is not None:
                 bar.set_postfix_str(pair.name)
+            t0 = time.perf_counter()
             try:
                 measured = read_series_csv(pair.measured, fps=fps, name="measured")
                 start, end = motion_span_from_ee_csv(pair.ee)
@@ -270,6 +272,7 @@ def validate(
                 motion = motion.extended(
                     end + residual_factor * te - float(motion.t[0])
                 )
+                timings["motion_s"] += time.perf_counter() - t0
             except SloshlabError as err:
                 failures.append((pair.name, "*", str(err)))
                 if bar is not None:

@@ -16,9 +16,10 @@ write a report folder: summary.csv (model,shift_s,E_pct,E_mm,rmse_mm), metrics.c
 report.md and report.html.
 
 Inputs are CSV files with a header. The measured file may be a lab file
-(frame,t_stored_s,t_frame_over_60_s,eta_mm); predicted files have a time column (t_s)
-and a height column whose name gives the unit (eta_m or eta_mm). The model name is the
-file stem (NL1.csv -> NL1). Missing values in the measurement are interpolated and
+(frame,t_stored_s,t_frame_over_60_s,eta_mm); predicted files have a time column (t or
+t_s) and a height column eta [m], eta_m or eta_mm, as `sloshlab predict` writes them.
+The model name is the file stem (NL1.csv -> NL1); a `sloshlab predict --model all`
+file gives one model per eta_<MODEL> column. Missing values are interpolated and
 reported (see --max-gap).
 
 Alignment (--method): xcorr (default) resamples the model onto the camera clock,
@@ -52,7 +53,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         nargs="+",
         type=Path,
         metavar="CSV",
-        help="one CSV per model; the file stem is the model name",
+        help="predicted CSVs: one model each (named by the file stem) or a "
+        "'sloshlab predict --model all' file",
     )
     p.add_argument(
         "-o",
@@ -126,7 +128,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
 
 
 def _run(args: argparse.Namespace) -> int:
-    from sloshlab.analysis import read_series_csv
+    from sloshlab.analysis import read_predictions, read_series_csv
     from sloshlab.analysis.compare import compare
     from sloshlab.analysis.report import write_report
     from sloshlab.errors import ConfigError
@@ -145,8 +147,11 @@ def _run(args: argparse.Namespace) -> int:
     if measured.repair is not None:
         print(f"note: {args.measured}: {measured.repair.describe()}", file=sys.stderr)
     models = [
-        read_series_csv(p, repair=not args.no_repair, max_gap=args.max_gap)
+        series
         for p in args.predicted
+        for series in read_predictions(
+            p, repair=not args.no_repair, max_gap=args.max_gap
+        )
     ]
     comp = compare(
         measured,

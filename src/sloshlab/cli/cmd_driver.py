@@ -20,13 +20,18 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         ),
     )
     p.add_argument("--robot", default="smartsix", choices=["smartsix", "racer5"])
+    p.add_argument("--backend", choices=["ros1", "dds"], default="ros1",
+                   help="ros1 (default) or dds: the ROS 2 wire protocol through Cyclone DDS")
+    p.add_argument("--controller", metavar="NAME",
+                   help="act as a ForwardCommandController: read std_msgs/Float64MultiArray on "
+                        "/NAME/commands and publish /joint_states")
     p.add_argument("--q0", help="initial configuration, 6 comma-separated angles [rad] "
                                 "(default: the 2024 matrix start configuration)")
     p.add_argument("--degrees", action="store_true", help="topics carry degrees (the old driver)")
     p.add_argument("--deadline", type=float, default=50.0, metavar="MS",
                    help="longest gap between commands while moving [ms] (default 50; the RTAI driver: 2)")
-    p.add_argument("--command-topic", default="/comau_smart_six/joint_command")
-    p.add_argument("--state-topic", default="/comau_smart_six/joint_states")
+    p.add_argument("--command-topic", help="default /comau_smart_six/joint_command (or /NAME/commands)")
+    p.add_argument("--state-topic", help="default /comau_smart_six/joint_states (or /joint_states)")
     p.add_argument("--alarm-topic", default="/comau_smart_six/alarms")
     p.add_argument("--duration", type=float, help="stop after this many seconds (default: run until Ctrl-C)")
     p.set_defaults(func=_run)
@@ -37,10 +42,11 @@ def _run(args: argparse.Namespace) -> int:
 
     from sloshlab.cli._common import parse_vector
     from sloshlab.execution.driver import DriverConfig
-    from sloshlab.execution.ros1_nodes import run_driver_node
+    from sloshlab.execution.driver_node import run_driver_node
 
     q0 = None if args.q0 is None else np.array(parse_vector(args.q0, 6, name="--q0"))
-    drv = run_driver_node(args.robot, q0=q0, command_topic=args.command_topic,
+    drv = run_driver_node(args.robot, backend=args.backend, controller=args.controller,
+                          q0=q0, command_topic=args.command_topic,
                           state_topic=args.state_topic, alarm_topic=args.alarm_topic,
                           degrees=args.degrees, config=DriverConfig(deadline=args.deadline * 1e-3),
                           duration=args.duration)

@@ -54,6 +54,12 @@ def _run(args: argparse.Namespace) -> int:
 
     cfg = StreamConfig(overrun=args.overrun, max_lateness=args.max_lateness * 1e-3,
                        watchdog_timeout=args.watchdog * 1e-3 if args.watchdog > 0 else None)
+    def ready(st: object) -> None:
+        traj = st.traj  # type: ignore[attr-defined]
+        print(f"streaming {traj.q.shape[0]} samples ({traj.duration:.3f} s) at "
+              f"{1 / traj.dt:.0f} Hz; Ctrl-C stops safely", flush=True)
+        holder["streamer"] = st
+
     holder: dict[str, object] = {}
     try:
         out = stream_joint_csv(
@@ -61,7 +67,7 @@ def _run(args: argparse.Namespace) -> int:
             state_topic=args.state_topic, controller=args.controller, degrees=args.degrees,
             stream_config=cfg, start_tolerance=math.radians(args.start_tolerance),
             connect_timeout=args.timeout, log_path=args.log,
-            on_ready=lambda st: holder.__setitem__("streamer", st))
+            on_ready=ready)
     except KeyboardInterrupt:
         print("interrupted before streaming started; nothing was sent")
         return 130

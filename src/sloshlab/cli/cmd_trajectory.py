@@ -29,8 +29,22 @@ Examples:
   sloshlab trajectory matrix RD_2D_0.3m_6.3s_720deg -o rd.csv
   sloshlab trajectory move --from rotdec --to tilting --duration 4 -o move.csv
   sloshlab trajectory return test_joint.csv --duration 5 -o back.csv
-  sloshlab trajectory shape rd.csv --radius 0.049 --fill 0.08 --compensate -o rd_shaped.csv
+  sloshlab trajectory shape rd.csv --radius 0.049 --fill 0.08 --compensate --start matrix2024 -o rd_shaped.csv
 """
+
+
+class _Formatter(argparse.RawDescriptionHelpFormatter):
+    """Show a default only where it says something (not None/False, not already given)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if action.default not in (None, False, argparse.SUPPRESS) and "default" not in text:
+            text += " (default: %(default)s)"
+        return text
+
+
+_LAW_HELP = ("law of motion: trapezoidal (3 FIR filters T/2, T/4, T/4; the thesis' choice), spline "
+             "(5 FIR filters of T/5), rounded_trapezoid (the lab's 2024 law), quintic, cosine_trapezoid")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -49,7 +63,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
             sp.add_argument("--layout", choices=("thesis", "headed"), default="thesis",
                             help="thesis: ';' and no header, as the lab's files (default); headed: ',' with a header")
 
-    fmt = argparse.ArgumentDefaultsHelpFormatter
+    fmt = _Formatter
     sp = sub.add_parser("rotdec", help="rotation about an offset vertical axis", formatter_class=fmt,
                         description="RotDec: the container turns --theta degrees about a vertical axis "
                                     "--d metres away (thesis §4.2.1; start configuration 'rotdec').")
@@ -111,7 +125,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
                          "matrix2024, ...) or six angles in deg 'q1,q2,q3,q4,q5,q6'")
     sp.add_argument("--to", dest="q_to", required=True, help="end, in the same form as --from")
     sp.add_argument("--duration", type=float, required=True, help="requested duration [s]")
-    sp.add_argument("--law", choices=laws, default="trapezoidal", help="law of motion")
+    sp.add_argument("--law", choices=laws, default="trapezoidal", metavar="LAW", help=_LAW_HELP)
     sp.add_argument("--no-stretch", action="store_true", help="fail instead of lengthening the move")
     common(sp, ee=False)
     sp.set_defaults(func=_run)
@@ -123,7 +137,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     sp.add_argument("joint_csv", help="joint trajectory CSV")
     sp.add_argument("--robot", default="smartsix", help="smartsix or racer5")
     sp.add_argument("--duration", type=float, required=True, help="requested duration [s]")
-    sp.add_argument("--law", choices=laws, default="trapezoidal", help="law of motion")
+    sp.add_argument("--law", choices=laws, default="trapezoidal", metavar="LAW", help=_LAW_HELP)
     sp.add_argument("--q3-offset", type=float, default=0.0,
                     help="subtract this from q3 [deg] (90 for the lab's 2024 joint files)")
     sp.add_argument("--no-stretch", action="store_true", help="fail instead of lengthening the move")
@@ -141,6 +155,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     sp.add_argument("--radius", type=float, help="container radius [m] (with --fill, instead of --omega)")
     sp.add_argument("--fill", type=float, help="liquid height at rest [m]")
     sp.add_argument("--compensate", action="store_true", help="add the tilt compensation")
+    sp.add_argument("--start", default=None,
+                    help="start configuration of the motion (a name such as matrix2024 or rotdec, or six "
+                         "angles in deg), used with --compensate to tilt along the vertical of the base; "
+                         "default: the TCP axes are assumed aligned with the base (2024 campaign)")
+    sp.add_argument("--robot", default="smartsix", help="robot of --start")
     common(sp)
     sp.set_defaults(func=_run)
 
@@ -243,7 +262,14 @@ def _run(args: argparse.Namespace) -> int:
             R = matrix_from_quat(pose[:, 3:])
             yaw = _unwrapped_rotvec(R)[:, 2]
             Rc = tj.tilt_compensation(acc, yaw=yaw)
-            pose[:, 3:] = quat_from_matrix(Rc)
+            R0 = np.eye(3)
+            if args.start is not None:
+                from sloshlab.robots import Tool, get_robot
+
+                robot = get_robot(args.robot)
+                tool = Tool.from_offset((0.0, 0.0, 0.08))
+                R0 = robot.fk(_parse_config(args.start, robot), tool=tool.flange2tcp)[:3, :3]
+            pose[:, 3:] = quat_from_matrix(R0.T @ Rc @ R0)
         path = tj.write_ee_csv(args.output, t, pose, layout=args.layout)
         print(f"filter:            omega_n = {omega:.4f} rad/s, zeta = {zeta:.5f}, "
               f"{tj.exponential_filter_taps(omega, zeta, dt).size} taps")

@@ -120,7 +120,8 @@ def _run(args: argparse.Namespace) -> int:
         f"alignment: {args.method}"
         + (f" on {args.align_on}" if args.align_on else " per model"),
         "heights compared as |η|; window 1.5 Te from the motion start",
-        f"time: predict {result.timings.get('predict_s', 0):.1f} s, "
+        f"time: motions {result.timings.get('motion_s', 0):.1f} s, "
+        f"predict {result.timings.get('predict_s', 0):.1f} s, "
         f"compare {result.timings.get('compare_s', 0):.1f} s",
     ]
     files = write_report(

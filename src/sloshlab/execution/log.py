@@ -6,7 +6,7 @@ Channels (all standard ROS 2 types, so Foxglove, PlotJuggler and rosbags open th
 topic                      type                               content
 =========================  =================================  =========================
 ``/sloshlab/commanded``    sensor_msgs/msg/JointState         every streamed command [rad]
-``/sloshlab/measured``     sensor_msgs/msg/JointState         each new feedback state [rad]
+``/sloshlab/measured``     sensor_msgs/msg/JointState         every feedback state received [rad]
 ``/sloshlab/lateness``     std_msgs/msg/Float64               lateness of each cycle [s]
 ``/sloshlab/stream_stats`` diagnostic_msgs/msg/DiagnosticArray  the run's status and statistics
 =========================  =================================  =========================
@@ -18,6 +18,7 @@ Schemas and bytes come from rosbags' Humble type store (``generate_msgdef`` and
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -98,8 +99,7 @@ class ExperimentLog:
         self._channels: dict[str, int] = {}
         self._ts: Any = None
         self._seq: dict[str, int] = {}
-        self._last_feedback_seq: int | None = None
-        self._last_feedback: JointState | None = None
+        self._lock = threading.Lock()
 
     def open(self) -> ExperimentLog:
         """Create the file and register the schemas and channels."""
@@ -136,9 +136,12 @@ class ExperimentLog:
             raise BagError(err)
         data = self._ts.serialize_cdr(msg, _TYPES[topic])
         now = time.time_ns() if log_time is None else log_time
-        self._writer.add_message(channel_id=self._channels[topic], log_time=now, publish_time=now,
-                                 data=bytes(data), sequence=self._seq[topic])
-        self._seq[topic] += 1
+        with self._lock:  # commands (stream thread) and states (transport thread)
+            if self._writer is None:
+                return
+            self._writer.add_message(channel_id=self._channels[topic], log_time=now,
+                                     publish_time=now, data=bytes(data), sequence=self._seq[topic])
+            self._seq[topic] += 1
 
     def write_command(self, q: NDArray[np.float64], stamp: float) -> None:
         """Log one commanded configuration [rad] with header time ``stamp`` [s]."""
@@ -155,15 +158,16 @@ class ExperimentLog:
             self._write(LATENESS_TOPIC, F(data=float(v)), t0_ns + int(round(k * dt * 1e9)))
 
     def cycle_recorder(self, dt: float) -> Callable[[int, NDArray[np.float64], JointState | None], None]:
-        """An ``on_cycle`` hook for :class:`~sloshlab.execution.streamer.Streamer`."""
+        """An ``on_cycle`` hook for :class:`~sloshlab.execution.streamer.Streamer`.
+
+        It logs each command; log every measured state by setting the subscriber's
+        ``callback`` to :meth:`write_state`.
+        """
         wall0 = time.time()
         self._t0_ns = time.time_ns()
 
         def record(k: int, q: NDArray[np.float64], fb: JointState | None) -> None:
             self.write_command(q, wall0 + k * dt)
-            if fb is not None and fb is not self._last_feedback:
-                self._last_feedback = fb
-                self.write_state(fb)
 
         return record
 
@@ -187,9 +191,10 @@ class ExperimentLog:
 
     def close(self) -> None:
         """Finish and close the file."""
-        if self._writer is not None:
-            self._writer.finish()
-            self._writer = None
+        with self._lock:
+            if self._writer is not None:
+                self._writer.finish()
+                self._writer = None
         if self._file is not None:
             self._file.close()
             self._file = None

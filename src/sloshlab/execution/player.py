@@ -168,6 +168,7 @@ def stream_joint_csv(
 
             log = ExperimentLog(log_path, joint_names=robot.joint_names).open()
             on_cycle = log.cycle_recorder(traj.dt)
+            source.callback = log.write_state
         st = Streamer(traj, sink, robot, source=source, config=stream_config, health=health,
                       on_cycle=on_cycle)
         if on_ready is not None:
@@ -178,6 +179,7 @@ def stream_joint_csv(
         return PlayResult(result=res, q_start=q_now, n_feedback=int(getattr(source, "count", 0)))
     finally:
         if log is not None:
+            source.callback = None
             log.close()
         for c in closers:
             c.close()

@@ -199,7 +199,8 @@ class JointStateSubscriber:
 
         self.topic = topic
         self.scale = _DEG if degrees else 1.0
-        self._callback = callback
+        #: called as ``callback(state)`` for every message (may be set after creation)
+        self.callback = callback
         self._latest: JointState | None = None
         self._cond = threading.Condition()
         self.count = 0
@@ -220,8 +221,9 @@ class JointStateSubscriber:
             self._latest = st
             self.count += 1
             self._cond.notify_all()
-        if self._callback is not None:
-            self._callback(st)
+        cb = self.callback
+        if cb is not None:
+            cb(st)
 
     def latest(self) -> JointState | None:
         """The newest state, or None."""

@@ -15,7 +15,11 @@ from __future__ import annotations
 
 from typing import Any
 
-from sloshlab.simulation.description import DEFAULT_TOOL, RobotDescription, build_description
+from sloshlab.simulation.description import (
+    DEFAULT_TOOL,
+    RobotDescription,
+    build_description,
+)
 from sloshlab.simulation.support import (
     DEFAULT_SUPPORT,
     GOPRO_HERO8_VIDEO,

@@ -399,7 +399,7 @@ class RobotDescription:
                 out.append(f'  <xacro:arg name="{key}" default="{_fmt([val])}"/>')
                 out.append(f'  <xacro:property name="{key}" value="$(arg {key})"/>')
             out.append('  <xacro:arg name="with_support" default="true"/>')
-        materials = {}
+        materials: dict[tuple[float, float, float, float], str] = {}
         for lk in self.links:
             for g in lk.geoms:
                 materials.setdefault(g.rgba, f"mat_{len(materials)}")

@@ -117,7 +117,14 @@ class RobotSimulator:
             msg = f"MuJoCo refused the generated model of {rb.name}: {err}"
             raise SimulationError(msg) from err
         self._data = mj.MjData(self._model)
-        self._ff_data = mj.MjData(self._model)
+        # Inverse dynamics of the command runs on a copy of the model without contacts
+        # and constraints (only M(q) qdd + c(q, qd) - passive forces are wanted).
+        import copy
+
+        self._ff_model = copy.copy(self._model)
+        self._ff_model.opt.disableflags |= int(mj.mjtDisableBit.mjDSBL_CONTACT) | int(
+            mj.mjtDisableBit.mjDSBL_CONSTRAINT)
+        self._ff_data = mj.MjData(self._ff_model)
         self._warning = self._data.warning[int(mj.mjtWarning.mjWARN_BADQACC)]
         self._kp, self._kv = kp, kv
         m = self._model
@@ -218,7 +225,7 @@ class RobotSimulator:
         return T
 
     def contacts(self) -> list[Contact]:
-        """Contacts of the last step or :meth:`set_joints` call."""
+        """Contacts found by the last :meth:`set_joints` or at the start of the last step."""
         m, d = self._model, self._data
         return [Contact(m.geom(c.geom1).name, m.geom(c.geom2).name, float(c.dist))
                 for c in d.contact[: d.ncon]]
@@ -293,7 +300,7 @@ class RobotSimulator:
             f.qpos[:] = q_cmd
             f.qvel[:] = qd_cmd
             f.qacc[:] = qdd_cmd
-            self._mj.mj_inverse(self._model, f)
+            self._mj.mj_inverse(self._ff_model, f)
             d.qfrc_applied[:] = f.qfrc_inverse
         d.ctrl[:6] = q_cmd
         d.ctrl[6:12] = qd_cmd if self._feedforward != "none" else 0.0
@@ -301,6 +308,8 @@ class RobotSimulator:
             self._mj.mj_step(self._model, d)
         else:
             self._mj.mj_step(self._model, d, nstep=n_steps)
+        # mj_step leaves the poses of the state it started from; refresh them.
+        self._mj.mj_kinematics(self._model, d)
         if self._warning.number > 0:
             msg = (f"MuJoCo diverged at t = {d.time:.4f} s (bad accelerations); "
                    "lower the servo bandwidth or the time step")

@@ -30,7 +30,12 @@ from sloshlab._validation import check_finite, check_joints
 from sloshlab.errors import ConfigError, LimitError, ShapeError
 from sloshlab.robots import RobotModel, Tool
 from sloshlab.robots.kinematics import fk
-from sloshlab.simulation.physics import DEFAULT_BANDWIDTH, Contact, Feedforward, RobotSimulator
+from sloshlab.simulation.physics import (
+    DEFAULT_BANDWIDTH,
+    Contact,
+    Feedforward,
+    RobotSimulator,
+)
 from sloshlab.simulation.support import DEFAULT_SUPPORT, ContainerSupport
 
 __all__ = ["SimulationRun", "TrackingError", "simulate_joint_trajectory", "tracking_error"]
@@ -275,10 +280,9 @@ def simulate_joint_trajectory(
         raise ShapeError(msg)
     ta = check_finite(t, name="time")
     _check_time(ta, qc.shape[0])
-    if render or on_frame is not None:
-        if not (np.isfinite(fps) and fps > 0):
-            msg = f"fps must be > 0, got {fps!r}"
-            raise ConfigError(msg)
+    if (render or on_frame is not None) and not (np.isfinite(fps) and fps > 0):
+        msg = f"fps must be > 0, got {fps!r}"
+        raise ConfigError(msg)
     with RobotSimulator(robot, tool=tool, support=support, bandwidth=bandwidth,
                         feedforward=feedforward) as sim:
         _check_limits(sim.robot, qc)

@@ -127,7 +127,7 @@ def identify_decay(
 
     def model(x: np.ndarray) -> np.ndarray:
         a, s, wd, ph, b = x
-        return a * np.exp(-s * tau) * np.cos(wd * tau + ph) + b
+        return np.asarray(a * np.exp(-s * tau) * np.cos(wd * tau + ph) + b)
 
     best = None
     for ph in np.linspace(-math.pi, math.pi, 8, endpoint=False):

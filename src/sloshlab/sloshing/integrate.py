@@ -13,18 +13,46 @@ right-hand side with inputs interpolated by a cubic spline.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
-from numba import njit, prange
 from numpy.typing import NDArray
 
-from sloshlab.sloshing.models.multimode import rhs_multimode
-from sloshlab.sloshing.models.pendulum import (
+
+def _drop_stale_cache() -> None:
+    """Delete this module's numba cache when a model file is newer than it.
+
+    The right-hand sides are inlined into the compiled driver, and numba's cache only
+    tracks the driver's own source file; an edited model file would otherwise keep
+    running its old compiled code.
+    """
+    here = Path(__file__).resolve().parent
+    cache = here / "__pycache__"
+    try:
+        index = list(cache.glob("integrate.*.nbi"))
+        if not index:
+            return
+        built = min(p.stat().st_mtime for p in index)
+        sources = [here / "models" / n for n in ("smd.py", "pendulum.py", "multimode.py")]
+        if max(p.stat().st_mtime for p in sources) > built:
+            for p in [*index, *cache.glob("integrate.*.nbc")]:
+                p.unlink(missing_ok=True)
+    except OSError:  # read-only install or a custom NUMBA_CACHE_DIR: nothing to do
+        return
+
+
+_drop_stale_cache()
+
+from numba import njit, prange  # noqa: E402
+
+from sloshlab.sloshing.models.multimode import rhs_multimode  # noqa: E402
+from sloshlab.sloshing.models.pendulum import (  # noqa: E402
     rhs_pend_planar,
     rhs_pend_yx_schoen,
     rhs_pend_yx_tilt,
     rhs_pend_zy,
 )
-from sloshlab.sloshing.models.smd import rhs_smd_schoen, rhs_smd_tilt
+from sloshlab.sloshing.models.smd import rhs_smd_schoen, rhs_smd_tilt  # noqa: E402
 
 __all__ = [
     "MODEL_IDS",
@@ -46,7 +74,7 @@ MODEL_IDS = {
 }
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rhs(model_id: int, t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
         out: np.ndarray) -> None:
     """Dispatch to the right-hand side ``model_id`` (see :data:`MODEL_IDS`)."""
@@ -77,7 +105,7 @@ def midpoint_inputs(U: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 @njit(cache=True)
-def _rk4_one(model_id: int, t0: float, dt: float, U: np.ndarray, Um: np.ndarray,
+def _rk4_one(model_id: int, t0: float, dt: float, U: np.ndarray,
              x0: np.ndarray, p: np.ndarray, out: np.ndarray, n_check: int,
              limit: float) -> int:
     n = x0.shape[0]
@@ -87,18 +115,26 @@ def _rk4_one(model_id: int, t0: float, dt: float, U: np.ndarray, Um: np.ndarray,
     k3 = np.empty(n)
     k4 = np.empty(n)
     xs = np.empty(n)
+    n_in = U.shape[1]
+    um = np.empty(n_in)
     x = x0.copy()
     for j in range(n):
         out[0, j] = x[j]
     for i in range(n_steps - 1):
         t = t0 + i * dt
+        if 0 < i < n_steps - 2:
+            for j in range(n_in):
+                um[j] = (9.0 * (U[i, j] + U[i + 1, j]) - U[i - 1, j] - U[i + 2, j]) / 16.0
+        else:
+            for j in range(n_in):
+                um[j] = 0.5 * (U[i, j] + U[i + 1, j])
         rhs(model_id, t, x, U[i], p, k1)
         for j in range(n):
             xs[j] = x[j] + 0.5 * dt * k1[j]
-        rhs(model_id, t + 0.5 * dt, xs, Um[i], p, k2)
+        rhs(model_id, t + 0.5 * dt, xs, um, p, k2)
         for j in range(n):
             xs[j] = x[j] + 0.5 * dt * k2[j]
-        rhs(model_id, t + 0.5 * dt, xs, Um[i], p, k3)
+        rhs(model_id, t + 0.5 * dt, xs, um, p, k3)
         for j in range(n):
             xs[j] = x[j] + dt * k3[j]
         rhs(model_id, t + dt, xs, U[i + 1], p, k4)
@@ -117,7 +153,7 @@ def _rk4_one(model_id: int, t0: float, dt: float, U: np.ndarray, Um: np.ndarray,
 
 
 @njit(cache=True, parallel=True)
-def _rk4_many(model_id: int, t0: float, dt: float, U: np.ndarray, Um: np.ndarray,
+def _rk4_many(model_id: int, t0: float, dt: float, U: np.ndarray,
               X0: np.ndarray, P: np.ndarray, out: np.ndarray, n_check: int,
               limit: float, fail: np.ndarray) -> None:
     n_batch = out.shape[0]
@@ -126,12 +162,12 @@ def _rk4_many(model_id: int, t0: float, dt: float, U: np.ndarray, Um: np.ndarray
     for b in prange(n_batch):
         iu = np.int64(b) % np.int64(bu)
         ip = np.int64(b) % np.int64(bp)
-        fail[b] = _rk4_one(model_id, t0, dt, U[iu], Um[iu], X0[b], P[ip], out[b],
+        fail[b] = _rk4_one(model_id, t0, dt, U[iu], X0[b], P[ip], out[b],
                            n_check, limit)
 
 
 @njit(cache=True)
-def _rk4_serial(model_id: int, t0: float, dt: float, U: np.ndarray, Um: np.ndarray,
+def _rk4_serial(model_id: int, t0: float, dt: float, U: np.ndarray,
                 X0: np.ndarray, P: np.ndarray, out: np.ndarray, n_check: int,
                 limit: float, fail: np.ndarray) -> None:
     B = out.shape[0]
@@ -140,7 +176,7 @@ def _rk4_serial(model_id: int, t0: float, dt: float, U: np.ndarray, Um: np.ndarr
     for b in range(B):
         iu = min(b, bu - 1)
         ip = min(b, bp - 1)
-        fail[b] = _rk4_one(model_id, t0, dt, U[iu], Um[iu], X0[b], P[ip], out[b],
+        fail[b] = _rk4_one(model_id, t0, dt, U[iu], X0[b], P[ip], out[b],
                            n_check, limit)
 
 
@@ -183,12 +219,11 @@ def rk4_batch(
     U = np.ascontiguousarray(U, dtype=np.float64)
     X0 = np.ascontiguousarray(X0, dtype=np.float64)
     P = np.ascontiguousarray(P, dtype=np.float64)
-    Um = np.ascontiguousarray(midpoint_inputs(U))
     B = X0.shape[0]
     out = np.zeros((B, U.shape[1], X0.shape[1]))
     fail = np.full(B, -1, dtype=np.int64)
     runner = _rk4_many if B >= 8 else _rk4_serial
-    runner(int(model_id), float(t0), float(dt), U, Um, X0, P, out, int(n_check),
+    runner(int(model_id), float(t0), float(dt), U, X0, P, out, int(n_check),
            float(limit), fail)
     return out, fail
 

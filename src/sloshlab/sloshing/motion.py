@@ -93,21 +93,31 @@ class ContainerMotion:
         n = self.tilt_axis
         return float(np.arctan2(-n[0], n[1]))
 
-    def model_inputs(self) -> NDArray[np.float64]:
-        """Stack the inputs of the model right-hand sides, shape ``(n_steps, 9)``.
+    def model_inputs(self, out: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+        """Stack the inputs of the model right-hand sides, shape ``(n_steps, 13)``.
 
         Columns: ``ax, ay, az`` in the model frame (``y_m`` = tilt axis, ``z`` up,
         ``x_m = y_m x z``), yaw, yaw rate, yaw acceleration, tilt, tilt rate, tilt
-        acceleration.
+        acceleration, then ``cos yaw, sin yaw, cos tilt, sin tilt`` (precomputed so the
+        right-hand sides need no trigonometry of the inputs). ``out`` may be a
+        preallocated array of that shape.
         """
         n = self.tilt_axis
-        x_m = np.array([n[1], -n[0], 0.0])
-        ax = self.acc @ x_m
-        ay = self.acc @ n
-        return np.column_stack(
-            [ax, ay, self.acc[:, 2], self.yaw, self.yaw_rate, self.yaw_acc,
-             self.tilt, self.tilt_rate, self.tilt_acc]
-        )
+        U = np.empty((self.n_steps, 13)) if out is None else out
+        U[:, 0] = self.acc @ np.array([n[1], -n[0], 0.0])
+        U[:, 1] = self.acc @ n
+        U[:, 2] = self.acc[:, 2]
+        U[:, 3] = self.yaw
+        U[:, 4] = self.yaw_rate
+        U[:, 5] = self.yaw_acc
+        U[:, 6] = self.tilt
+        U[:, 7] = self.tilt_rate
+        U[:, 8] = self.tilt_acc
+        np.cos(self.yaw, out=U[:, 9])
+        np.sin(self.yaw, out=U[:, 10])
+        np.cos(self.tilt, out=U[:, 11])
+        np.sin(self.tilt, out=U[:, 12])
+        return U
 
     def extended(self, duration: float) -> ContainerMotion:
         """Append rest samples (zero acceleration and rates) up to ``duration`` [s]."""

@@ -227,7 +227,7 @@ def _wrap(a: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def _outputs(
     spec: _Spec, c: Container, p: NDArray[np.float64], X: NDArray[np.float64],
-    U: NDArray[np.float64], motion_azimuth: float, height: str,
+    U: NDArray[np.float64], motion_azimuth: float | NDArray[np.float64], height: str,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], dict[str, NDArray[np.float64]]]:
     R = c.radius
     m = c.mode(1)
@@ -237,14 +237,14 @@ def _outputs(
         if gam is None:
             msg = f"height {height!r} is not defined for model family SMD; use gamma_l or gamma_nl"
             raise ConfigError(msg)
-        eta = gam * np.hypot(X[:, 0], X[:, 1])
-        az = np.arctan2(X[:, 1], X[:, 0])
+        eta = gam * np.hypot(X[..., 0], X[..., 1])
+        az = np.arctan2(X[..., 1], X[..., 0])
         if spec.rhs == "smd_schoen":
-            thl = X[:, 4] if spec.yaw_mode == 1 else (U[:, 3] if spec.yaw_mode == 2 else 0.0)
+            thl = X[..., 4] if spec.yaw_mode == 1 else (U[..., 3] if spec.yaw_mode == 2 else 0.0)
             az = az + thl
     elif spec.rhs in ("pend_yx_schoen", "pend_yx_tilt"):
-        cy, sy = np.cos(X[:, 0]), np.sin(X[:, 0])
-        cx, sx = np.cos(X[:, 1]), np.sin(X[:, 1])
+        cy, sy = np.cos(X[..., 0]), np.sin(X[..., 0])
+        cx, sx = np.cos(X[..., 1]), np.sin(X[..., 1])
         if height == "tan":
             eta = R * np.sqrt(np.maximum(1.0 / (cy * cx) ** 2 - 1.0, 0.0))
         elif height == "rad":
@@ -256,27 +256,27 @@ def _outputs(
             raise ConfigError(msg)
         az = np.arctan2(sx, sy * cx)
         if spec.rhs == "pend_yx_schoen":
-            thl = X[:, 4] if spec.yaw_mode == 1 else (U[:, 3] if spec.yaw_mode == 2 else 0.0)
+            thl = X[..., 4] if spec.yaw_mode == 1 else (U[..., 3] if spec.yaw_mode == 2 else 0.0)
             az = az + thl
     elif spec.rhs == "pend_planar":
-        eta = R * np.abs(np.tan(X[:, 0]))
-        az = np.where(X[:, 0] >= 0.0, 0.0, np.pi)
+        eta = R * np.abs(np.tan(X[..., 0]))
+        az = np.where(X[..., 0] >= 0.0, 0.0, np.pi)
     elif spec.rhs == "pend_zy":
-        eta = R * np.abs(np.tan(X[:, 0]))
-        az = X[:, 1] + np.where(X[:, 0] >= 0.0, 0.0, np.pi)
+        eta = R * np.abs(np.tan(X[..., 0]))
+        az = X[..., 1] + np.where(X[..., 0] >= 0.0, 0.0, np.pi)
     else:
         n = int(p[0])
-        gam = p[5::4][:n]
-        ax_ = X[:, 0: 2 * n: 2] @ gam
-        ay_ = X[:, 1: 2 * n: 2] @ gam
+        gams = p[5::4][:n]
+        ax_ = X[..., 0: 2 * n: 2] @ gams
+        ay_ = X[..., 1: 2 * n: 2] @ gams
         eta = np.hypot(ax_, ay_)
         az = np.arctan2(ay_, ax_)
-        extra["eta_mode1"] = gam[0] * np.hypot(X[:, 0], X[:, 1])
+        extra["eta_mode1"] = gams[0] * np.hypot(X[..., 0], X[..., 1])
     if spec.parabola:
-        par = R**2 * U[:, 4] ** 2 / (4.0 * c.g)
+        par = R**2 * U[..., 4] ** 2 / (4.0 * c.g)
         extra["eta_translation"] = eta.copy()
-        extra["eta_parabola"] = par
         eta = eta + par
+        extra["eta_parabola"] = np.broadcast_to(par, eta.shape)
     direction = _wrap(np.asarray(az, dtype=np.float64) + motion_azimuth)
     direction = np.where(eta > 1e-12, direction, np.nan)
     return np.asarray(eta, dtype=np.float64), direction, extra
@@ -416,7 +416,17 @@ def predict_batch(
     if any(_n_states(spec, p) != n_states for p, _ in params):
         msg = "all containers of a batch must give the same number of model states"
         raise ConfigError(msg)
-    inputs = [m.model_inputs() for m in ms]
+    same_grid = all(
+        m.n_steps == ms[0].n_steps and abs(m.dt - ms[0].dt) < 1e-12 * ms[0].dt
+        and m.t[0] == ms[0].t[0] for m in ms
+    )
+    if same_grid:
+        U_all = np.empty((len(ms), ms[0].n_steps, 13))
+        for i, m in enumerate(ms):
+            m.model_inputs(out=U_all[i])
+        inputs = list(U_all)
+    else:
+        inputs = [m.model_inputs() for m in ms]
     from sloshlab.sloshing.integrate import MODEL_IDS, rk4_batch, solve_adaptive
 
     mid = MODEL_IDS[spec.rhs]
@@ -428,16 +438,11 @@ def predict_batch(
     if method == "rk4":
         for (_, w_max), m in zip(params * (B // len(params)), ms * (B // len(ms)), strict=True):
             _check_sampling(model, w_max, m.dt)
-        same_grid = all(
-            m.n_steps == ms[0].n_steps and abs(m.dt - ms[0].dt) < 1e-12 * ms[0].dt
-            and m.t[0] == ms[0].t[0] for m in ms
-        )
         P = np.stack([p for p, _ in params])
         if same_grid:
-            U = np.stack(inputs)
-            X, fail = rk4_batch(mid, ms[0].t[0], ms[0].dt, U, np.tile(x0, (B, 1)), P,
+            X_all, fail = rk4_batch(mid, ms[0].t[0], ms[0].dt, U_all, np.tile(x0, (B, 1)), P,
                                 n_check=n_check, limit=limit)
-            states = list(X)
+            states = list(X_all)
             fails = [int(f) for f in fail]
         else:
             for b in range(B):
@@ -476,15 +481,13 @@ def predict_batch(
         names = tuple(f"q{i + 1}_{a}" for i in range(n) for a in "xy") + tuple(
             f"q{i + 1}_{a}_dot" for i in range(n) for a in "xy"
         )
+    oks: list[bool] = []
+    msgs: list[str] = []
     for b in range(B):
         m = ms[b if len(ms) > 1 else 0]
-        c = cs[b if len(cs) > 1 else 0]
-        p = params[b if len(cs) > 1 else 0][0]
-        X = states[b]
         k = fails[b]
-        ok = k < 0
         msg = messages[b]
-        if not ok:
+        if k >= 0:
             where = f"at sample {k} (t = {m.t[k]:.4f} s)"
             msg = msg or (
                 f"model {model} diverged {where}: a state became non-finite or left its "
@@ -493,13 +496,31 @@ def predict_batch(
             )
             if not ignore:
                 raise SimulationError(msg)
-            X = X.copy()
-            X[k:] = np.nan
-        U = inputs[b if len(ms) > 1 else 0]
+            states[b][k:] = np.nan
+        oks.append(k < 0)
+        msgs.append("" if k < 0 else msg)
+    vectorised = method == "rk4" and same_grid and len(cs) == 1
+    if vectorised:
+        azimuth = np.array([m.frame_azimuth for m in ms])[:, None]
         with np.errstate(invalid="ignore"):
-            eta, direction, extra = _outputs(spec, c, p, X, U, m.frame_azimuth, height)
+            eta_all, dir_all, extra_all = _outputs(spec, cs[0], params[0][0], X_all, U_all,
+                                                   azimuth, height)
+    for b in range(B):
+        m = ms[b if len(ms) > 1 else 0]
+        if vectorised:
+            ib = b if eta_all.shape[0] > 1 else 0
+            eta, direction = eta_all[ib], dir_all[ib]
+            extra = {key: v[b if v.shape[0] > 1 else 0] for key, v in extra_all.items()}
+        else:
+            c = cs[b if len(cs) > 1 else 0]
+            p = params[b if len(cs) > 1 else 0][0]
+            U = inputs[b if len(ms) > 1 else 0]
+            with np.errstate(invalid="ignore"):
+                eta, direction, extra = _outputs(spec, c, p, states[b], U, m.frame_azimuth,
+                                                 height)
         results.append(
-            SloshResult(t=m.t, eta=eta, direction=direction, states=X, state_names=names,
-                        model=model, extra=extra, success=ok, message="" if ok else msg)
+            SloshResult(t=m.t, eta=eta, direction=direction, states=states[b],
+                        state_names=names, model=model, extra=extra, success=oks[b],
+                        message=msgs[b])
         )
     return results

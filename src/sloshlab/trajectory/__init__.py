@@ -60,7 +60,12 @@ from sloshlab.trajectory.io import (
     write_ee_csv,
     write_joint_csv,
 )
-from sloshlab.trajectory.joint import JointMove, joint_move, plan_joint_move, return_move
+from sloshlab.trajectory.joint import (
+    JointMove,
+    joint_move,
+    plan_joint_move,
+    return_move,
+)
 from sloshlab.trajectory.profiles import evaluate_law, law_peaks
 from sloshlab.trajectory.sampling import LAWS, sample_law
 from sloshlab.trajectory.shaping import (

@@ -34,6 +34,7 @@ import numpy.typing as npt
 from numpy.typing import NDArray
 
 from sloshlab.errors import ConfigError
+from sloshlab.trajectory.fir import _times
 from sloshlab.trajectory.io import EETrajectory, write_ee_csv
 from sloshlab.trajectory.profiles import evaluate_law
 from sloshlab.trajectory.sampling import n_samples, sample_law
@@ -137,7 +138,7 @@ class Motion:
 
         n = self.t.size - n_old + n_new
         return replace(
-            self, t=np.arange(n) * dt, pose=pad(self.pose),
+            self, t=_times(n, dt), pose=pad(self.pose),
             linear_velocity=pad(self.linear_velocity), linear_acceleration=pad(self.linear_acceleration),
             angular_velocity=pad(self.angular_velocity), angular_acceleration=pad(self.angular_acceleration),
             yaw=pad(self.yaw), tilt=pad(self.tilt), idle=float(idle),
@@ -156,7 +157,7 @@ def _grid(duration: float, idle: float, dt: float) -> tuple[NDArray[np.float64],
         raise ConfigError(msg)
     k = np.arange(n_idle + n_mot + 1)
     u = np.clip((k - n_idle) / n_mot, 0.0, 1.0)
-    return k * dt, u
+    return _times(k.size, dt), u
 
 
 def _law(name: str, u: NDArray[np.float64], duration: float, scale: float = 1.0,
@@ -562,10 +563,10 @@ def thesis_family_motions(*, dt: float = DEFAULT_DT) -> dict[str, Motion]:
         key = f"Lemniscata_fuoco_0.5[m]_tempo_{T}[s]_angolo_15.708[rad]"
         out[key] = replace(lemniscate(float(T), dt=dt), name=key)
     out["lemniscata_zero_6s"] = replace(lemniscate(6.0, dt=dt, idle=0.0), name="lemniscata_zero_6s")
-    for T, psi, tag in [(1.3, np.pi / 6, "0.5236"), (1.4, np.pi / 6, "0.5236"),
+    for Tt, psi, tag in [(1.3, np.pi / 6, "0.5236"), (1.4, np.pi / 6, "0.5236"),
                         (1.5, np.pi / 6, "0.5236"), (1.5, np.pi / 4, "0.7854")]:
-        key = f"TILTING_tempo_{T:g}[s]_angolo_{tag}[rad]"
-        out[key] = replace(tilting(T, psi, dt=dt), name=key)
+        key = f"TILTING_tempo_{Tt:g}[s]_angolo_{tag}[rad]"
+        out[key] = replace(tilting(Tt, psi, dt=dt), name=key)
     return out
 
 
@@ -631,13 +632,13 @@ def ee_trajectory(
     t_m, S = sample_law(law, duration, dt=dt, order=order)
     n_idle = n_samples(idle, dt, name="idle") if idle > 0 else 0
     S = np.concatenate([np.zeros((3, n_idle)), S], axis=1)
-    t = np.arange(S.shape[1]) * dt
+    t = _times(S.shape[1], dt)
     pos = tr[:, None, None] * S[None, :, :]
     ang_z = rot_z * S
     if rot_z != 0 and r != 0:
         q, qd, qdd = ang_z
         c, s = np.cos(q), np.sin(q)
-        pos[0] += np.stack([r * c - r, -r * s * qd, -r * (c * qdd + s * qd**2)])
+        pos[0] += np.stack([r * c - r, -r * s * qd, -r * (s * qdd + c * qd**2)])
         pos[1] += np.stack([r * s, r * c * qd, r * (c * qdd - s * qd**2)])
     yaw = ang_z if rot_z != 0 else None
     tilt = rot_x * S if rot_x != 0 else None

@@ -10,14 +10,25 @@ by one buffer difference per stage (thesis eqs. 2.37-2.42):
 so stage ``i`` knows the derivatives of its output up to order ``i``. These are the
 exact backward differences ``q^(j)(k) = nabla^j q(k) / dt^j`` of the sampled trajectory.
 
-Discrete conventions (both implementations, stated once):
+Two sampling modes (both implementations, stated once):
 
-* the reference enters the cascade one sample late, so ``q(0) = r(0)`` exactly;
-* a step at sample 0 is complete after ``sum(N_i) - n + 1`` samples and the returned
-  rest-to-rest trajectory holds ``sum(N_i) + 1`` samples (``t[-1] = sum(N_i) * dt``,
-  the design duration of Biagiotti's ``BuildTrajectoryGenerator``);
-* peak ``|q^(1)| = |h| / (N_1 dt)``, and when ``T_j >= T_(j+1) + ... + T_n`` every
-  bound ``q_max^(i) = q_max^(i-1) / T_i`` is attained (time-optimal, as ruckig's).
+* ``mode="exact"`` (default): the samples of the *continuous* cascade (thesis eq. 2.36)
+  for a piecewise-constant reference, ``r(t) = r_k`` on ``[k dt, (k+1) dt)``. With
+  ``N_i = T_i / dt`` taps, the n-th derivative is piecewise constant on the sample
+  intervals; the buffer differences give it and an exact polynomial (Taylor) step
+  integrates it to the lower orders, so every derivative of order < n is the exact
+  continuous value at ``t = k dt`` (the thesis' "compute the n-th derivative with the
+  filters, then integrate", §2.3.3, with exact instead of rectangular integration).
+  The n-th derivative reported at sample k is its value on ``((k-1) dt, k dt]``.
+  A rest-to-rest move lasts exactly ``sum(N_i) dt`` (Biagiotti's design duration):
+  ``q(0) = q0``, ``q(K) = q0 + h`` and orders 1..n-1 vanish at both ends.
+* ``mode="discrete"``: the discrete FIR of eq. 2.40 (moving averages of the samples,
+  as a controller running the filters computes them), the reference entering one sample
+  late so that ``q(0) = r(0)``; its derivatives are the backward differences
+  ``nabla^j q / dt^j``. It settles ``n - 1`` samples before ``sum(N_i) dt``.
+
+In both modes, peak ``|q^(1)| = |h| / (N_1 dt)``, and when ``T_j >= T_(j+1) + ... + T_n``
+every bound ``q_max^(i) = q_max^(i-1) / T_i`` is attained (time-optimal, as ruckig's).
 
 Two implementations agree to 1e-12: :func:`fir_filter` (batch, vectorised, for
 planning) and :class:`FirStreamer` (circular buffers, one sample per call, for online
@@ -76,6 +87,11 @@ def spline_time_constants(duration: float, order: int) -> tuple[float, ...]:
         msg = f"spline order must be an integer >= 1, got {order!r}"
         raise ConfigError(msg)
     return (duration / order,) * int(order)
+
+
+def _times(n: int, dt: float) -> NDArray[np.float64]:
+    """Time stamps ``k * dt`` [s], k = 0..n-1."""
+    return np.asarray(np.arange(n) * float(dt), dtype=np.float64)
 
 
 def _check_positive(x: float, name: str) -> None:
@@ -280,19 +296,19 @@ class FirTrajectory:
     @property
     def q(self) -> NDArray[np.float64]:
         """Position, shape (n_steps, n_axes)."""
-        return self.derivatives[0]
+        return np.asarray(self.derivatives[0], dtype=np.float64)
 
     @property
     def qd(self) -> NDArray[np.float64]:
         """Velocity, shape (n_steps, n_axes)."""
-        return self.derivatives[1]
+        return np.asarray(self.derivatives[1], dtype=np.float64)
 
     @property
     def qdd(self) -> NDArray[np.float64]:
         """Acceleration, shape (n_steps, n_axes) (zeros for a 1-filter cascade)."""
         if self.derivatives.shape[0] < 3:
             return np.zeros_like(self.derivatives[0])
-        return self.derivatives[2]
+        return np.asarray(self.derivatives[2], dtype=np.float64)
 
     @property
     def duration(self) -> float:
@@ -301,7 +317,7 @@ class FirTrajectory:
 
     def peaks(self) -> NDArray[np.float64]:
         """Peak |q^(j)| per order and axis, shape (n + 1, n_axes)."""
-        return np.abs(self.derivatives).max(axis=1)
+        return np.asarray(np.abs(self.derivatives).max(axis=1), dtype=np.float64)
 
 
 def _moving_average(x: NDArray[np.float64], n: int, x_before: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -326,6 +342,7 @@ def fir_filter(
     durations: Sequence[float] | npt.ArrayLike,
     *,
     dt: float = 0.002,
+    mode: str = "exact",
 ) -> NDArray[np.float64]:
     """Pass a sampled reference through the FIR cascade (batch implementation).
 
@@ -338,6 +355,8 @@ def fir_filter(
         Filter durations T_i [s] (taps ``ceil(T_i / dt)``).
     dt : float, optional
         Sample period [s].
+    mode : {"exact", "discrete"}, optional
+        See the module docstring.
 
     Returns
     -------
@@ -357,7 +376,7 @@ def fir_filter(
         raise ShapeError(msg)
     N = n_taps_from_durations(durations, dt)
     r0 = r[0].copy()
-    return _cascade(_shift(r, 1, r0), r0, N, float(dt))
+    return _run_mode(_shift(r, 1, r0), r0, N, float(dt), mode)
 
 
 def _cascade(
@@ -377,12 +396,56 @@ def _cascade(
     return np.stack(prev)
 
 
+def _taylor_increment(prev: list[NDArray[np.float64]], c: NDArray[np.float64], j: int, n: int,
+                      dt: float) -> NDArray[np.float64]:
+    """Exact change of order j over one interval with constant n-th derivative c.
+
+    ``prev[m]`` is order m at the interval start (m = 0..n-1). Shared by the batch and
+    the streaming code so both do the same floating-point operations.
+    """
+    inc = c * (dt ** (n - j) / math.factorial(n - j))
+    for m in range(n - 1 - j, 0, -1):
+        inc = inc + prev[j + m] * (dt**m / math.factorial(m))
+    return inc
+
+
+def _exact_from_top(c: NDArray[np.float64], x_init: NDArray[np.float64], dt: float, n: int) -> NDArray[np.float64]:
+    """Integrate a piecewise-constant n-th derivative exactly (batch).
+
+    ``c[k]`` (k >= 1) is the n-th derivative on ``((k-1) dt, k dt]``; ``c[0]`` is
+    ignored. Returns orders 0..n at the samples, shape (n + 1, n_steps, n_axes).
+    """
+    n_steps = c.shape[0]
+    out = np.zeros((n + 1,) + c.shape)
+    out[n] = c
+    out[n, 0] = 0.0
+    for j in range(n - 1, -1, -1):
+        prev = [out[m][:-1] for m in range(n)]
+        inc = _taylor_increment(prev, c[1:], j, n, dt)
+        start = x_init if j == 0 else np.zeros_like(x_init)
+        out[j] = np.cumsum(np.concatenate([start[None, :], inc]), axis=0)[:n_steps]
+    return out
+
+
+def _run_mode(x0: NDArray[np.float64], r0: NDArray[np.float64], N: NDArray[np.int64], dt: float,
+              mode: str) -> NDArray[np.float64]:
+    if mode == "discrete":
+        return _cascade(x0, r0, N, dt)
+    if mode == "exact":
+        n = int(N.size)
+        top = _cascade(x0, r0, N, dt)[n]
+        return _exact_from_top(top, r0, dt, n)
+    msg = f"mode must be 'exact' or 'discrete', got {mode!r}"
+    raise ConfigError(msg)
+
+
 def fir_trajectory(
     displacement: float | npt.ArrayLike,
     durations: Sequence[float] | npt.ArrayLike,
     *,
     dt: float = 0.002,
     start: float | npt.ArrayLike = 0.0,
+    mode: str = "exact",
 ) -> FirTrajectory:
     """Rest-to-rest FIR trajectory of one or several synchronised axes (batch).
 
@@ -397,6 +460,8 @@ def fir_trajectory(
         Sample period [s] (default 0.002 s, 500 Hz).
     start : float or array-like, shape (n_axes,), optional
         Start position.
+    mode : {"exact", "discrete"}, optional
+        Exact samples of the continuous cascade (default) or the discrete FIR.
 
     Returns
     -------
@@ -418,18 +483,18 @@ def fir_trajectory(
         raise ShapeError(msg)
     N = n_taps_from_durations(durations, dt)
     K = int(N.sum())
-    unit = _unit_profile(N, float(dt), K + 1)
+    unit = _unit_profile(N, float(dt), K + 1, mode)
     der = unit[:, :, None] * h[None, None, :]
     der[0] += q0
     design = FirDesign(tuple(float(x) for x in np.atleast_1d(np.asarray(durations, float))), N, float(dt))
-    return FirTrajectory(t=np.arange(K + 1) * float(dt), derivatives=der, design=design)
+    return FirTrajectory(t=_times(K + 1, dt), derivatives=der, design=design)
 
 
-def _unit_profile(N: NDArray[np.int64], dt: float, n_steps: int) -> NDArray[np.float64]:
+def _unit_profile(N: NDArray[np.int64], dt: float, n_steps: int, mode: str = "exact") -> NDArray[np.float64]:
     """Unit-step response and derivatives, shape (n + 1, n_steps), one axis."""
     x0 = np.ones((n_steps, 1))
     x0[0] = 0.0  # the step enters the cascade at sample 1 (one-sample entry delay)
-    return _cascade(x0, np.zeros(1), N, dt)[:, :, 0]
+    return _run_mode(x0, np.zeros(1), N, dt, mode)[:, :, 0]
 
 
 def fir_via_points(
@@ -438,6 +503,7 @@ def fir_via_points(
     *,
     segment_time: float | npt.ArrayLike,
     dt: float = 0.002,
+    mode: str = "exact",
 ) -> FirTrajectory:
     """Multi-segment trajectory through via-points by superposition of steps.
 
@@ -482,9 +548,9 @@ def fir_via_points(
     x0 = np.repeat(P[:1], K + 1, axis=0)
     for i, k in enumerate(idx):
         x0[k + 1:] = P[i + 1]  # a step commanded at sample k enters at k + 1
-    der = _cascade(x0, P[0].copy(), N, float(dt))
+    der = _run_mode(x0, P[0].copy(), N, float(dt), mode)
     design = FirDesign(tuple(float(x) for x in np.atleast_1d(np.asarray(durations, float))), N, float(dt))
-    return FirTrajectory(t=np.arange(K + 1) * float(dt), derivatives=der, design=design)
+    return FirTrajectory(t=_times(K + 1, dt), derivatives=der, design=design)
 
 
 # --------------------------------------------------------------------------- streaming
@@ -501,6 +567,8 @@ class FirStreamer:
         Sample period [s].
     initial : float or array-like, shape (n_axes,), optional
         Rest position before the first sample.
+    mode : {"exact", "discrete"}, optional
+        As :func:`fir_filter`.
 
     Notes
     -----
@@ -514,8 +582,8 @@ class FirStreamer:
     Examples
     --------
     >>> fs = FirStreamer([0.02, 0.01], dt=0.01, initial=0.0)
-    >>> [round(float(fs.step(1.0)[0, 0]), 3) for _ in range(4)]
-    [0.0, 0.5, 1.0, 1.0]
+    >>> [round(float(fs.step(1.0)[0, 0]), 3) for _ in range(5)]
+    [0.0, 0.25, 0.75, 1.0, 1.0]
     """
 
     def __init__(
@@ -524,7 +592,12 @@ class FirStreamer:
         *,
         dt: float = 0.002,
         initial: float | npt.ArrayLike = 0.0,
+        mode: str = "exact",
     ) -> None:
+        if mode not in ("exact", "discrete"):
+            msg = f"mode must be 'exact' or 'discrete', got {mode!r}"
+            raise ConfigError(msg)
+        self.mode = mode
         self.n_taps = n_taps_from_durations(durations, dt)
         self.dt = float(dt)
         q0 = np.atleast_1d(check_finite(initial, name="initial")).astype(np.float64)
@@ -541,6 +614,8 @@ class FirStreamer:
             b[:, 0, :] = q0
             self._buf.append(b)
         self._pos = [q0.copy() for _ in range(self.order)]
+        # exact mode: the integrated state, orders 0..n-1
+        self._state = [q0.copy()] + [np.zeros(self.n_axes) for _ in range(self.order - 1)]
         self._ptr = [0] * self.order
         self._k = 0
 
@@ -572,7 +647,16 @@ class FirStreamer:
             y[1:] = (x - old) / (n * self.dt)
             x = y
         self._k += 1
-        return x
+        if self.mode == "discrete":
+            return x
+        n = self.order
+        c = x[n]
+        if self._k == 1:
+            c = np.zeros(self.n_axes)  # no interval before sample 0
+        new = [self._state[j] + _taylor_increment(self._state, c, j, n, self.dt) for j in range(n)]
+        if self._k > 1:
+            self._state = new
+        return np.stack([*self._state, x[n]])
 
     def run(self, reference: npt.ArrayLike) -> NDArray[np.float64]:
         """Stream a whole reference; shape (n + 1, n_steps, n_axes)."""

@@ -20,7 +20,11 @@ from numpy.typing import NDArray
 
 from sloshlab._validation import check_joints
 from sloshlab.errors import ConfigError, LimitError
-from sloshlab.robots.checks import DEFAULT_SAFETY_FACTOR, JointCheckReport, check_joint_trajectory
+from sloshlab.robots.checks import (
+    DEFAULT_SAFETY_FACTOR,
+    JointCheckReport,
+    check_joint_trajectory,
+)
 from sloshlab.robots.model import RobotModel
 from sloshlab.trajectory.io import JointTrajectory, write_joint_csv
 from sloshlab.trajectory.sampling import FIR_LAWS, sample_law

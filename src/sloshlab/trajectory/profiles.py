@@ -142,7 +142,7 @@ def evaluate_law(
     Examples
     --------
     >>> s = evaluate_law("rounded_trapezoid", [0.0, 0.5, 1.0])
-    >>> s[0].round(12).tolist(), float(s[1, 1]), float(s[2, 0])
+    >>> s[0].round(12).tolist(), round(float(s[1, 1]), 12), float(s[2, 0])
     ([0.0, 0.5, 1.0], 2.0, 0.0)
     """
     uu = np.asarray(u, dtype=np.float64)

@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from sloshlab.errors import ConfigError
 from sloshlab.trajectory.fir import (
+    _times,
     _unit_profile,
     n_taps_from_durations,
     spline_time_constants,
@@ -98,11 +99,12 @@ def sample_law(
         s = np.zeros((3, K + 1))
         m = min(3, prof.shape[0])
         s[:m] = prof[:m]
-        return np.arange(K + 1) * dt, s
+        return _times(K + 1, dt), s
     if law in ANALYTIC_LAWS:
         n = n_samples(duration, dt)
         u = np.arange(n + 1) / n
         v = evaluate_law(law, u, blend=blend)
-        return np.arange(n + 1) * dt, np.stack([v[0], v[1] / duration, v[2] / duration**2])
+        S = np.asarray(np.stack([v[0], v[1] / duration, v[2] / duration**2]), dtype=np.float64)
+        return _times(n + 1, dt), S
     msg = f"unknown law {law!r}; expected one of {list(LAWS)}"
     raise ConfigError(msg)

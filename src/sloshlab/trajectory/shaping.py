@@ -121,7 +121,7 @@ def exponential_filter_taps(omega_n: float, zeta: float, dt: float = 0.002) -> N
     """
     a, N, _ = _filter_params(omega_n, zeta, dt)
     w = a ** np.arange(N)
-    return w / w.sum()
+    return np.asarray(w / w.sum(), dtype=np.float64)
 
 
 def exponential_filter(
@@ -187,7 +187,7 @@ def exponential_filter(
         msg = f"method must be 'fir' or 'recursive', got {method!r}"
         raise ConfigError(msg)
     out = out + x0
-    return out[:, 0] if one_d else out
+    return np.asarray(out[:, 0] if one_d else out, dtype=np.float64)
 
 
 def _rz(a: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -377,7 +377,6 @@ def _unwrapped_rotvec(R: NDArray[np.float64]) -> NDArray[np.float64]:
     axis[nz] = rv[nz] / ang[nz, None]
     # keep the axis direction continuous and unwrap the angle along it
     ref = None
-    out = np.zeros_like(rv)
     signed = np.zeros_like(ang)
     for k in range(rv.shape[0]):
         if not nz[k]:
@@ -386,13 +385,12 @@ def _unwrapped_rotvec(R: NDArray[np.float64]) -> NDArray[np.float64]:
             ref = axis[k]
         signed[k] = ang[k] if axis[k] @ ref >= 0 else -ang[k]
     if ref is None:
-        return out
+        return np.zeros_like(rv, dtype=np.float64)
     unwrapped = np.unwrap(signed, period=2 * np.pi)
-    out = unwrapped[:, None] * ref[None, :]
-    return out
+    return np.asarray(unwrapped[:, None] * ref[None, :], dtype=np.float64)
 
 
 def _matrix_from_rotvec(rv: NDArray[np.float64]) -> NDArray[np.float64]:
     from scipy.spatial.transform import Rotation
 
-    return Rotation.from_rotvec(rv).as_matrix()
+    return np.asarray(Rotation.from_rotvec(rv).as_matrix(), dtype=np.float64)

@@ -234,8 +234,8 @@ def calibrate_thresholds(
     -------
     HsvThresholds
         Hue centre and half-width from the liquid's hue spread (2nd-98th percentile plus
-        a margin), ``s_min`` half way between the background's and the liquid's median
-        saturation, ``v_min`` a quarter of the liquid's 5th-percentile value.
+        a margin), ``s_min`` at 30 % of the way from the background's to the liquid's median
+        saturation (an edge close to the contact line), ``v_min`` a quarter of the liquid's 5th-percentile value.
 
     Raises
     ------
@@ -277,12 +277,13 @@ def calibrate_thresholds(
     p99_bg = float(np.percentile(s_bg, 99))
     if med_liq - p99_bg < 30:
         msg = (
-            f"{source}: the liquid is not distinguishable from the backdrop at rest "
+            f"{source}: container not found: the liquid is not distinguishable from the "
+            "backdrop at rest "
             f"(median saturation {med_liq:.0f} in the liquid vs 99th percentile "
             f"{p99_bg:.0f} in the background); is the liquid dyed, and is the container "
             "where setup.yaml says?"
         )
         raise CalibrationError(msg)
-    s_min = max(0.5 * (med_liq + med_bg), p99_bg + 5.0)
+    s_min = max(med_bg + 0.3 * (med_liq - med_bg), p99_bg + 10.0)
     v_min = 0.25 * float(np.percentile(v_liq, 5))
     return HsvThresholds(float(center), halfwidth, float(s_min), float(v_min), True)

@@ -163,8 +163,9 @@ def sync_videos(
     Both tracks are decoded with PyAV (placed by their timestamps), mixed to mono,
     low-passed and decimated to about ``work_rate``, standardised and cross-correlated by
     FFT; the peak (arg max) is refined to a fraction of a sample by a parabola. If the peak
-    z-score is below ``min_zscore`` the whitened GCC-PHAT correlation is tried; if that is
-    also weak, the result is refused.
+    z-score is below ``min_zscore`` the whitened GCC-PHAT correlation is tried as a second
+    opinion: it is accepted only if its own z-score passes and it agrees within 1 ms with
+    a plain-correlation peak of z >= 5. Otherwise the result is refused.
 
     Parameters
     ----------
@@ -203,13 +204,17 @@ def sync_videos(
         b_samples = b.samples
     xa, fs = _decimated(a.samples, a.fs, work_rate)
     xb, _ = _decimated(b_samples, a.fs, work_rate)
-    results = []
-    for method in ("xcorr", "gcc-phat"):
-        lag, z = audio_lag(xa, xb, fs, max_lag=max_offset, method=method)
-        results.append((lag, z, method))
-        if z >= min_zscore:
-            break
-    lag, z, method = max(results, key=lambda r: r[1])
+    lag, z = audio_lag(xa, xb, fs, max_lag=max_offset, method="xcorr")
+    results = [(lag, z, "xcorr")]
+    method = "xcorr"
+    if z < min_zscore:
+        # second opinion: the whitened correlation, accepted only if it is strong AND
+        # agrees (within 1 ms) with a plain-correlation peak that is at least "suspicious"
+        # (z >= 5); GCC-PHAT alone gives false peaks on short or tonal audio
+        lag2, z2 = audio_lag(xa, xb, fs, max_lag=max_offset, method="gcc-phat")
+        results.append((lag2, z2, "gcc-phat"))
+        if z2 >= min_zscore and z >= 5.0 and abs(lag2 - lag) < 1e-3:
+            lag, z, method = lag2, z2, "gcc-phat"
     if z < min_zscore:
         msg = (
             f"audio correlation of {left} and {right} is too weak: peak z-score "

@@ -399,8 +399,8 @@ def _audio_scene(duration: float, fs: int, rng: np.random.Generator) -> NDArray[
     n = int(duration * fs)
     t = np.arange(n) / fs
     room = signal.lfilter([1.0], [1.0, -0.95], rng.standard_normal(n)) * 0.01
-    f_hum = 90.0 + 30.0 * t / max(duration, 1e-9)
-    hum = 0.05 * np.sin(2 * np.pi * np.cumsum(f_hum) / fs)
+    f_hum = rng.uniform(70.0, 130.0) + 30.0 * t / max(duration, 1e-9)
+    hum = 0.05 * np.sin(2 * np.pi * np.cumsum(f_hum) / fs + rng.uniform(0, 2 * np.pi))
     claps = np.zeros(n)
     for tc in rng.uniform(0.3, duration - 0.3, size=max(2, int(duration / 1.5))):
         k = int(tc * fs)
@@ -516,11 +516,12 @@ def write_synthetic_experiment(
     motion: SurfaceMotion | None = None,
     lighting_ramp: tuple[float, float, float] | None = None,
     noise: float = 2.0,
-    supersampling: int = 3,
+    supersampling: int = 2,
     crf: int = 16,
     seed: int = 0,
     audio: bool = True,
     drop_right_frames: tuple[int, ...] = (),
+    right_audio_seed: int | None = None,
     write_setup: bool = True,
 ) -> SyntheticExperiment:
     """Render and write a synthetic two-camera experiment.
@@ -554,6 +555,8 @@ def write_synthetic_experiment(
         Write audio tracks.
     drop_right_frames : tuple of int
         Right-camera frame indices to leave out (a camera dropping frames).
+    right_audio_seed : int, optional
+        If given, the right camera hears an unrelated audio scene (sync must refuse).
     write_setup : bool
         Write ``setup.yaml`` and the intrinsics files.
     """
@@ -592,8 +595,11 @@ def write_synthetic_experiment(
             img += noise_pool[int(rng.integers(len(noise_pool)))]
             return np.clip(img + 0.5, 0, 255).astype(np.uint8)
 
-        i0 = int(round(t_shift * fs))
-        track = mic_gain * master[i0 : i0 + int(duration * fs) + fs // 2]
+        i0 = int(round(t_shift * fs))  # the audio offset is rounded to 1/48000 s
+        src = master
+        if name == "right" and right_audio_seed is not None:
+            src = _audio_scene(duration + offset + 1.0, fs, np.random.default_rng(right_audio_seed))
+        track = mic_gain * src[i0 : i0 + int(duration * fs) + fs // 2]
         if lp is not None:
             from scipy import signal
 

@@ -24,15 +24,13 @@ their rates in the same order [m/s].
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
 __all__ = ["rhs_multimode"]
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, inline="always")
 def rhs_multimode(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
                   out: np.ndarray) -> None:
     """Right-hand side of the N-mode linear reference (``out`` shape (4N,))."""
@@ -41,11 +39,10 @@ def rhs_multimode(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
     ax = u[0]
     ay = u[1]
     az = u[2]
-    ps = u[6]
     psd = u[7]
     psdd = u[8]
-    cp = math.cos(ps)
-    sp = math.sin(ps)
+    cp = u[11]
+    sp = u[12]
     fx0 = -(ax * cp - az * sp) + g * sp
     g0 = (g + az) * cp + ax * sp
     for i in range(n):

@@ -65,13 +65,12 @@ from numba import njit
 __all__ = ["rhs_pend_planar", "rhs_pend_yx_schoen", "rhs_pend_yx_tilt", "rhs_pend_zy"]
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath={"afn", "contract"}, inline="always")
 def rhs_pend_yx_schoen(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
                        out: np.ndarray) -> None:
     """Right-hand side of the YX spherical pendulum with yaw (``out`` shape (6,))."""
     w = p[0]
     z = p[1]
-    g = p[2]
     l = p[3]
     kj = p[7]
     mode = int(p[8])
@@ -98,8 +97,15 @@ def rhs_pend_yx_schoen(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
         thddl = u[5]
         out[4] = 0.0
         out[5] = 0.0
-    c = math.cos(thl)
-    s = math.sin(thl)
+    if mode == 0:
+        c = 1.0
+        s = 0.0
+    elif mode == 1:
+        c = math.cos(thl)
+        s = math.sin(thl)
+    else:
+        c = u[9]
+        s = u[10]
     ax = u[0]
     ay = u[1]
     geff = w * w + u[2] / l
@@ -126,7 +132,7 @@ def rhs_pend_yx_schoen(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
                   + (s * ax - c * ay) / l)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath={"afn", "contract"}, inline="always")
 def rhs_pend_yx_tilt(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
                      out: np.ndarray) -> None:
     """Right-hand side of the YX spherical tilting pendulum (``out`` shape (4,))."""
@@ -143,9 +149,10 @@ def rhs_pend_yx_tilt(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
     ax = u[0]
     ay = u[1]
     gz = u[2] + g
-    ps = u[6]
     psd = u[7]
     psdd = u[8]
+    cp = u[11]
+    sp = u[12]
     out[0] = vy
     out[1] = vx
     if nl:
@@ -153,8 +160,8 @@ def rhs_pend_yx_tilt(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
         sy = math.sin(phy)
         cx = math.cos(phx)
         sx = math.sin(phx)
-        cr = math.cos(ps - phy)
-        sr = math.sin(ps - phy)
+        cr = cp * cy + sp * sy  # cos(psi - phy)
+        sr = sp * cy - cp * sy  # sin(psi - phy)
         a = (-2.0 * z * w * cx * vy - cr * ax / l + sr * gz / l
              + (l * cx - d * cy) * psdd / l - 2.0 * sx * vx * (psd - vy)
              + d / l * sy * psd * psd)
@@ -163,8 +170,6 @@ def rhs_pend_yx_tilt(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
                   - sx * (l * cx - d * cy) * psd * psd / l + d / l * sx * sy * psdd
                   - sx * cx * vy * vy + 2.0 * sx * cx * psd * vy)
     else:
-        cp = math.cos(ps)
-        sp = math.sin(ps)
         gax = sp * ax + cp * gz
         out[2] = (-2.0 * z * w * vy - cp * ax / l + sp * gz / l - gax * phy / l
                   + (l - d) * psdd / l + d / l * phy * psd * psd)
@@ -172,7 +177,7 @@ def rhs_pend_yx_tilt(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
                   - (l - d) * phx * psd * psd / l)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath={"afn", "contract"}, inline="always")
 def rhs_pend_planar(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
                     out: np.ndarray) -> None:
     """Right-hand side of the planar (tilting) pendulum, eq. 2.6 (``out`` shape (2,))."""
@@ -187,25 +192,26 @@ def rhs_pend_planar(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
     v = x[1]
     ax = u[0]
     gz = u[2] + g
-    b = -u[6]
+    cb = u[11]
+    sb = -u[12]
     bd = -u[7]
     bdd = -u[8]
     out[0] = v
     if nl:
         ct = math.cos(th)
         st = math.sin(th)
+        sbt = sb * ct + cb * st  # sin(beta + th)
+        cbt = cb * ct - sb * st  # cos(beta + th)
         out[1] = (-2.0 * z * w * v - (1.0 - d / l * ct + dx / l * st) * bdd
-                  - math.sin(b + th) * gz / l - math.cos(b + th) * ax / l
+                  - sbt * gz / l - cbt * ax / l
                   + (d / l * st + dx / l * ct) * bd * bd)
     else:
-        cb = math.cos(b)
-        sb = math.sin(b)
         out[1] = (-2.0 * z * w * v - (1.0 - d / l + dx / l * th) * bdd
                   - (sb + th * cb) * gz / l - (cb - th * sb) * ax / l
                   + (d / l * th + dx / l) * bd * bd)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath={"afn", "contract"}, inline="always")
 def rhs_pend_zy(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
                 out: np.ndarray) -> None:
     """Right-hand side of the ZY spherical pendulum, eq. 2.7-2.8 (``out`` shape (4,))."""

@@ -6,9 +6,10 @@ rides on the paraboloid ``z = r^2/(2 l)`` (``1/(2l) = omega^2/(2g)``) plus a spr
 ``V = alpha k R^2 (r/R)^(2w)/(2w)``; Rayleigh damping on the velocity relative to the
 container including ``z_dot`` (reference ``sloshing_models.md`` §3).
 
-Inputs ``u`` (all models): ``u = (ax, ay, az, th, thd, thdd, psi, psid, psidd)``:
-acceleration of the container bottom centre O in the model frame [m/s^2], container yaw
-and derivatives, tilt about the model y axis and derivatives.
+Inputs ``u`` (all models): ``u = (ax, ay, az, th, thd, thdd, psi, psid, psidd, cos th,
+sin th, cos psi, sin psi)``: acceleration of the container bottom centre O in the model
+frame [m/s^2], container yaw and derivatives, tilt about the model y axis and
+derivatives, and the cosines/sines of yaw and tilt.
 
 Parameters ``p`` (see :data:`P_LAYOUT`): ``omega, zeta, g, l, alpha_eff, w, H, k/J,
 yaw_mode, nonlinear``.
@@ -75,7 +76,7 @@ P_LAYOUT = ("omega", "zeta", "g", "l", "alpha_eff", "w", "H", "k_over_J", "yaw_m
             "nonlinear")
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, inline="always")
 def rhs_smd_schoen(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
                    out: np.ndarray) -> None:
     """Right-hand side of the Schoenflies SMD (writes ``out``, shape (6,))."""
@@ -110,8 +111,15 @@ def rhs_smd_schoen(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
         out[4] = 0.0
         out[5] = 0.0
     w2 = w * w
-    c = math.cos(thl)
-    s = math.sin(thl)
+    if mode == 0:
+        c = 1.0
+        s = 0.0
+    elif mode == 1:
+        c = math.cos(thl)
+        s = math.sin(thl)
+    else:
+        c = u[9]
+        s = u[10]
     kd = thdl * thdl - w2 * (1.0 + u[2] / g)
     bx = -2.0 * z * w * vx + 2.0 * thdl * vy + kd * qx + thddl * qy - c * u[0] - s * u[1]
     by = -2.0 * thdl * vx - 2.0 * z * w * vy - thddl * qx + kd * qy + s * u[0] - c * u[1]
@@ -120,7 +128,7 @@ def rhs_smd_schoen(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
         r2 = qx * qx + qy * qy
         n = -beta * (vx * vx + vy * vy) - 2.0 * z * w * beta * (qx * vx + qy * vy)
         if alpha != 0.0:
-            n -= w2 * alpha * r2 ** (wexp - 1.0)
+            n -= w2 * alpha * (r2 if wexp == 2.0 else r2 ** (wexp - 1.0))
         bx += n * qx
         by += n * qy
         qb = qx * bx + qy * by
@@ -133,7 +141,7 @@ def rhs_smd_schoen(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
     out[3] = by
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, inline="always")
 def rhs_smd_tilt(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
                  out: np.ndarray) -> None:
     """Right-hand side of the tilting SMD (writes ``out``, shape (4,))."""
@@ -150,7 +158,6 @@ def rhs_smd_tilt(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
     ax = u[0]
     ay = u[1]
     az = u[2]
-    ps = u[6]
     psd = u[7]
     psdd = u[8]
     w2 = w * w
@@ -159,8 +166,8 @@ def rhs_smd_tilt(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
     H = p[6]
     if nl:
         H += 0.5 * wg * r2
-    cp = math.cos(ps)
-    sp = math.sin(ps)
+    cp = u[11]
+    sp = u[12]
     gax = (g + az) * cp + ax * sp - psd * psd * H
     kap = -wg * gax
     bx = -2.0 * z * w * vx + (kap + psd * psd) * qx - H * psdd - (ax * cp - az * sp) + g * sp
@@ -169,7 +176,7 @@ def rhs_smd_tilt(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
         beta = wg * wg
         n = -beta * (vx * vx + vy * vy) - 2.0 * z * w * beta * (qx * vx + qy * vy)
         if alpha != 0.0:
-            n -= w2 * alpha * r2 ** (wexp - 1.0)
+            n -= w2 * alpha * (r2 if wexp == 2.0 else r2 ** (wexp - 1.0))
         n += psdd * wg * qx
         bx += n * qx - 2.0 * psd * wg * qy * vy
         by += n * qy + 2.0 * psd * wg * qy * vx

@@ -318,5 +318,67 @@ def test_validate_peak_applies_the_lab_offsets(matrix_dir: Path) -> None:
         (r,) = c.results
         plain = align_peak(c.measured, r.model).shift
         delta = LAB_DELTA_FRAMES.get(c.name, 0)
-        assert r.alignment.shift == pytest.approx(plain + delta / 60.0, abs=1e-9)
+        # the stored clock is rounded to 1 us, so a frame is 1/60 s only to ~1e-6 s
+        assert r.alignment.shift == pytest.approx(plain + delta / 60.0, abs=1e-5)
     assert LAB_DELTA_FRAMES["TRD_2D_0.3m_2.2s_270deg"] == -5  # antisloshing.md §1.6
+
+
+def test_predict_then_compare(matrix_dir: Path, tmp_path: Path) -> None:
+    """The real pipeline: ``sloshlab predict --model all`` output into ``compare``."""
+    ee = matrix_dir / "motions/validation_2024/ee/TRD_2D_0.3m_2.2s_270deg.csv"
+    eta = matrix_dir / "measured/video_sloshing_2024/TRD_2D_0.3m_2.2s_270deg_eta.csv"
+    pred = tmp_path / "all.csv"
+    assert (
+        main(["predict", "--model", "all", str(ee), "-o", str(pred), "--extend", "2.2"])
+        == 0
+    )
+    single = tmp_path / "NL1.csv"
+    assert (
+        main(
+            ["predict", "--model", "NL1", str(ee), "-o", str(single), "--extend", "2.2"]
+        )
+        == 0
+    )
+    out = tmp_path / "rep"
+    # the same model twice (NL1 in both files) is refused by name
+    assert (
+        main(
+            [
+                "compare",
+                "--measured",
+                str(eta),
+                "--predicted",
+                str(pred),
+                str(single),
+                "-o",
+                str(out),
+                "--no-figures",
+            ]
+        )
+        == 1
+    )
+    assert (
+        main(
+            [
+                "compare",
+                "--measured",
+                str(eta),
+                "--predicted",
+                str(pred),
+                "-o",
+                str(out),
+                "--motion",
+                "1.0",
+                "3.2",
+            ]
+        )
+        == 0
+    )
+    import sloshlab.sloshing as sloshing
+
+    with (out / "summary.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["model"] for r in rows] == list(sloshing.MODEL_NAMES)
+    # all models see the same experiment clock: their shifts agree within 0.1 s
+    shifts = [float(r["shift_s"]) for r in rows]
+    assert max(shifts) - min(shifts) < 0.1

@@ -11,6 +11,7 @@ import pytest
 from sloshlab.analysis import (
     Series,
     check_unit_consistency,
+    read_predictions,
     read_series_csv,
     repair_gaps,
     write_series_csv,
@@ -115,7 +116,8 @@ def test_csv_with_nan_is_repaired_or_refused(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("header", "rows", "match"),
     [
-        ("t_s,eta", ["0,1", "1,2"], "does not say its unit"),
+        ("t_s,eta", ["0,1", "1,2"], "are the values in mm but labelled m"),
+        ("t_s,eta_foo", ["0,1", "1,2"], "do not say their unit"),
         ("t_s,height_mm", ["0,1", "1,2"], "no sloshing-height column"),
         ("x,eta_mm", ["0,1", "1,2"], "no time column"),
         ("t_s,eta_mm", ["0,1"], "two or more data rows"),
@@ -123,21 +125,36 @@ def test_csv_with_nan_is_repaired_or_refused(tmp_path: Path) -> None:
         ("t_s,eta_mm", ["0,1", ",2", "0.2,3"], "line 3: the time is missing"),
         ("t_s,eta_mm", ["0,1", "0.2,2", "0.1,3"], "strictly increasing"),
         ("t_s,eta_m", ["0,12.5", "0.1,25.7"], "are the values in mm but labelled m"),
-        ("t_s,eta_mm,eta_sim_m", ["0,1,1", "1,2,2"], None),
+        ("t_s,eta_mm,eta_sim_m", ["0,1,1", "1,2,2"], "several height columns"),
         ("t_s,eta_a_mm,eta_b_mm", ["0,1,1", "1,2,2"], "several height columns"),
     ],
 )
-def test_bad_files(
-    tmp_path: Path, header: str, rows: list[str], match: str | None
-) -> None:
+def test_bad_files(tmp_path: Path, header: str, rows: list[str], match: str) -> None:
     path = _write(tmp_path / "bad.csv", header, rows)
-    if match is None:
-        assert read_series_csv(path).eta[1] == pytest.approx(
-            2e-3
-        )  # eta_mm is preferred
-        return
     with pytest.raises(DataFileError, match=match):
         read_series_csv(path)
+
+
+def test_reads_predict_outputs(tmp_path: Path) -> None:
+    """The layouts ``sloshlab predict`` writes: eta [m] plus extras, or per model."""
+    one = _write(
+        tmp_path / "NL1.csv",
+        "t,eta,direction_rad,eta_parabola",
+        ["0,0.001,nan,0", "0.002,0.002,1.5,0.0001"],
+    )
+    s = read_series_csv(one)
+    assert s.name == "NL1" and s.eta.tolist() == [0.001, 0.002]
+    every = _write(
+        tmp_path / "all.csv",
+        "t,eta_P1,direction_rad_P1,eta_L1,direction_rad_L1,eta_parabola_L1",
+        ["0,0.001,nan,0.003,nan,0", "0.002,0.002,1.0,0.004,1.0,0.001"],
+    )
+    series = read_predictions(every)
+    assert [x.name for x in series] == ["P1", "L1"]
+    assert series[1].eta.tolist() == [0.003, 0.004]
+    with pytest.raises(DataFileError, match="holds 2 models.*read_predictions"):
+        read_series_csv(every)
+    assert [x.name for x in read_predictions(one)] == ["NL1"]
 
 
 def test_missing_file_and_bad_fps(tmp_path: Path) -> None:
@@ -172,3 +189,13 @@ def test_unit_consistency() -> None:
     check_unit_consistency(
         meas, Series(t, np.zeros_like(t), "zero")
     )  # flat: no verdict
+
+
+def test_reads_simulated_reference(matrix_dir: Path) -> None:
+    # INDEX.md §4: 273 samples on a non-uniform grid, 0-2.30 s, eta in m
+    s = read_series_csv(
+        matrix_dir
+        / "simulated_reference/TO_arc_0.015eta_lim_4containers_180_deg_eta_sim_c1.csv"
+    )
+    assert s.t.size == 273 and s.t[-1] == pytest.approx(2.30, abs=0.01)
+    assert 0 < s.eta.max() < 0.02  # the planner's limit is 15 mm

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from slosh_signals import camera_copy, oscillator_series
 
-from conftest import camera_copy, oscillator_series
 from sloshlab.analysis import (
     AlignmentError,
     Series,
@@ -88,6 +88,15 @@ def test_peak_alignment_of_single_peak() -> None:
     al = align_peak(meas, model)
     assert abs(al.shift - 3.0) <= 0.5 / 60  # rounded to a whole frame, as in the thesis
     assert al.method == "peak" and al.stderr is None
+    # the same as the fixed eq. 4.7-4.8 on the sample indices
+    k0, _ = thesis_peak_window(
+        int(np.argmax(meas.eta)),
+        int(np.argmax(model.eta)),
+        model.t.size,
+        1 / meas.dt,
+        1 / model.dt,
+    )
+    assert al.shift == pytest.approx(k0 * meas.dt, abs=1e-9)
     shifted = align_peak(meas, model, delta_frames=2)
     assert shifted.shift == pytest.approx(al.shift + 2 / 60, abs=1e-9)
 

@@ -1,0 +1,78 @@
+"""Benchmark: end-to-end sloshing measurement of a 1080p60 pair vs pure decoding.
+
+Generates a synthetic two-camera 1920x1080 pair at 60 fps with audio (H.264 + AAC,
+written by PyAV) in a temporary folder, then, in this one process:
+
+1. pure decoding of both files (PyAV, frame threads, every frame decoded, nothing else);
+2. ``measure_experiment`` on the folder (audio sync, marker poses, segmentation of every
+   frame of both videos, plane fit).
+
+Targets (issue 5): >= 100 frames/s end to end per stream, and end-to-end time
+<= 1.25 x the pure-decode time. Run: ``python benchmarks/vision.py [--duration 8]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from fractions import Fraction
+from pathlib import Path
+
+
+def _decode_only(path: Path) -> int:
+    import av
+
+    n = 0
+    with av.open(str(path)) as c:
+        vs = c.streams.video[0]
+        vs.thread_type = "AUTO"
+        for _ in c.decode(vs):
+            n += 1
+    return n
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--duration", type=float, default=8.0, help="video length [s]")
+    ap.add_argument("--keep", type=Path, default=None, help="write the pair here instead")
+    ap.add_argument("--repeat", type=int, default=2, help="repetitions (best is reported)")
+    args = ap.parse_args()
+
+    from sloshlab.vision.measure import measure_experiment
+    from sloshlab.vision.synthetic import default_rig, write_synthetic_experiment
+
+    with tempfile.TemporaryDirectory() as tmp:
+        d = args.keep or Path(tmp)
+        t0 = time.perf_counter()
+        write_synthetic_experiment(
+            d, rig=default_rig(1920, 1080), duration=args.duration, fps=Fraction(60),
+            offset=0.3217, supersampling=1, crf=14,
+        )
+        t_gen = time.perf_counter() - t0
+        size_mb = sum((d / f).stat().st_size for f in ("left.mp4", "right.mp4")) / 1e6
+        mbps = size_mb * 8 / 2 / args.duration
+        print(f"generated 2 x {args.duration:.0f} s 1920x1080@60 in {t_gen:.1f} s "
+              f"({mbps:.0f} Mbit/s per stream)")
+        best_dec = best_e2e = float("inf")
+        n = 0
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            n = _decode_only(d / "left.mp4") + _decode_only(d / "right.mp4")
+            best_dec = min(best_dec, time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            m = measure_experiment(d)
+            best_e2e = min(best_e2e, time.perf_counter() - t0)
+        per_stream = n / 2
+        print(f"pure decode : {best_dec:6.2f} s  {per_stream / best_dec * 2:6.1f} frames/s "
+              f"({per_stream / best_dec:.1f} per stream, both streams in sequence)")
+        print(f"end to end  : {best_e2e:6.2f} s  {per_stream / best_e2e * 2:6.1f} frames/s "
+              f"({per_stream / best_e2e:.1f} per stream)")
+        print(f"ratio e2e/decode: {best_e2e / best_dec:.2f} (target <= 1.25); "
+              f"per-stream e2e rate target >= 100 frames/s (2 streams processed in turn: "
+              f"{n / best_e2e:.1f} frames/s in total)")
+        print(f"measured {m.t.size} samples, max eta {m.eta.max() * 1e3:.2f} mm")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,103 @@
+"""``sloshlab action``: ROS 1 action servers and clients (EE trajectory, FollowJointTrajectory)."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add the ``action`` subcommand."""
+    p = sub.add_parser(
+        "action",
+        help="run the EE-trajectory or FollowJointTrajectory action server, or send a goal",
+        description=(
+            "The thesis' action interface (§3.2.3) on ROS 1 actionlib. 'ee-server' accepts an "
+            "end-effector trajectory relative to the tool's start pose (first pose must be the "
+            "null pose), composes it with the FK of the current joint state, solves the IK and "
+            "streams it at 500 Hz to the driver, with feedback and cancel. 'fjt-server' serves "
+            "control_msgs/FollowJointTrajectory with the ros2_control rules. 'ee-client' sends a "
+            "lab EE CSV (t,x,y,z,qx,qy,qz,qw relative); 'fjt-client' sends a joint CSV. "
+            "Exit code of the clients: 0 succeeded, 3 rejected/aborted/canceled."
+        ),
+    )
+    ops = p.add_subparsers(dest="action_command", metavar="ROLE", required=True)
+    for name, what in (("ee-server", "end-effector trajectory server"),
+                       ("fjt-server", "FollowJointTrajectory server")):
+        s = ops.add_parser(name, help=what, description=f"Run the {what} until Ctrl-C.")
+        s.add_argument("--robot", default="smartsix", choices=["smartsix", "racer5"])
+        s.add_argument("--ns", help="action namespace (default /execute_ee_trajectory or "
+                                    "/pos_joint_traj_controller/follow_joint_trajectory)")
+        s.add_argument("--controller", metavar="NAME",
+                       help="stream std_msgs/Float64MultiArray to /NAME/commands and read /joint_states "
+                            "instead of the driver topics")
+        s.add_argument("--command-topic")
+        s.add_argument("--state-topic")
+        s.add_argument("--degrees", action="store_true", help="driver topics carry degrees")
+        s.add_argument("--overrun", choices=["stop", "warn"], default="stop")
+        s.add_argument("--max-lateness", type=float, default=10.0, metavar="MS")
+        s.add_argument("--duration", type=float, help="exit after this many seconds")
+        if name == "ee-server":
+            s.add_argument("--tool", default="0,0,0", help="TCP offset in the flange frame x,y,z [m]")
+        s.set_defaults(func=_run)
+    for name, what in (("ee-client", "EE CSV (t,x,y,z,qx,qy,qz,qw, relative to the start)"),
+                       ("fjt-client", "joint CSV (t,q1..q6 [rad])")):
+        c = ops.add_parser(name, help=f"send a {what} as a goal", description=f"Send a {what} and wait.")
+        c.add_argument("csv")
+        c.add_argument("--ns")
+        c.add_argument("--timeout", type=float, default=120.0, metavar="S")
+        c.add_argument("--cancel-after", type=float, metavar="S", help="cancel the goal after S seconds")
+        c.set_defaults(func=_run)
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    import time
+
+    import numpy as np
+
+    from sloshlab.execution import ros1_actions as ra
+
+    role = args.action_command
+    if role.endswith("server"):
+        from sloshlab.execution.streamer import StreamConfig
+
+        cfg = StreamConfig(overrun=args.overrun, max_lateness=args.max_lateness * 1e-3)
+        kw = dict(controller=args.controller, command_topic=args.command_topic,
+                  state_topic=args.state_topic, degrees=args.degrees, stream_config=cfg)
+        if role == "ee-server":
+            from sloshlab.cli._common import parse_vector
+            from sloshlab.robots import Tool
+
+            tool = Tool.from_offset(parse_vector(args.tool, 3, name="--tool")).flange2tcp
+            server: ra._ExecServer = ra.EETrajectoryServer(args.ns or ra.DEFAULT_EE_NS, args.robot,
+                                                           tool=tool, **kw)
+        else:
+            server = ra.FollowJointTrajectoryServer(args.ns or ra.DEFAULT_FJT_NS, args.robot, **kw)
+        print(f"{role} ready on {server.ns}", flush=True)
+        end = None if args.duration is None else time.monotonic() + args.duration
+        try:
+            while end is None or time.monotonic() < end:
+                time.sleep(0.1)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            server.close()
+        return 0
+    if role == "ee-client":
+        from sloshlab.trajectory.io import read_ee_csv
+
+        ee = read_ee_csv(args.csv)
+        out = ra.send_ee_goal(ee.t - ee.t[0], ee.pose, ns=args.ns or ra.DEFAULT_EE_NS,
+                              timeout=args.timeout, cancel_after=args.cancel_after)
+    else:
+        from sloshlab.robots import get_robot
+        from sloshlab.trajectory.io import read_joint_csv
+
+        jt = read_joint_csv(args.csv)
+        out = ra.send_fjt_goal(jt.t - jt.t[0], np.asarray(jt.q),
+                               joint_names=get_robot("smartsix").joint_names,
+                               ns=args.ns or ra.DEFAULT_FJT_NS, timeout=args.timeout,
+                               cancel_after=args.cancel_after)
+    print(f"{out.state}: error_code {out.error_code}" + (f" ({out.error_string})" if out.error_string else "")
+          + f"; {out.n_feedback} feedback messages")
+    return 0 if out.ok else 3

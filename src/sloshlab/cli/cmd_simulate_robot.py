@@ -1,0 +1,181 @@
+"""``sloshlab simulate-robot``: run a joint trajectory on the embedded MuJoCo robot."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from sloshlab.cli._common import add_robot_argument, parse_vector
+
+__all__ = ["register"]
+
+_DESCRIPTION = """\
+Execute a joint trajectory on the simulated robot (MuJoCo) and report how well it was
+followed, as a dry run before the real robot.
+
+  sloshlab simulate-robot --robot smartsix joints.csv -o run.mcap
+  sloshlab simulate-robot joints.csv -o run.mcap --video preview.mp4 --html view.html
+
+joints.csv: 6 columns q1..q6 [rad] (500 Hz, the lab's files) or 7 columns t,q1..q6,
+',' or ';' separated, header optional. Controller joint convention. --q-offset
+subtracts a constant (e.g. 0,0,90,0,0,0 deg for the lab's 2024 files, whose q3 is
+offset by +90 deg).
+
+Modes: actuated (default: position servos with velocity and torque feed-forward,
+gravity compensated, 2 ms steps) or kinematic (joints set to the command).
+
+Writes (all optional): an MCAP log (ROS 2 profile, CDR; rosbags/Foxglove read it) with
+/sloshlab/commanded and /sloshlab/measured (sensor_msgs/JointState),
+/sloshlab/container_pose (geometry_msgs/PoseStamped) and /sloshlab/simulation_stats; a
+preview video of the two support cameras side by side; a self-contained HTML viewer.
+
+Exit code 0, or 3 when the trajectory made the support, container or a camera collide
+with the arm or the floor, or the tracking error exceeds --max-error.
+
+As a ROS node (no CSV): the simulated robot behind the thesis' topics, until Ctrl-C
+  sloshlab simulate-robot --serve ros1 --start matrix2024     (needs a roscore)
+  sloshlab simulate-robot --serve dds  --q0 0,-0.1,-1.9,0,-1.8,3.14
+listens on /comau_smart_six/joint_command (sensor_msgs/JointState) and
+/<controller>/commands (std_msgs/Float64MultiArray; default controller
+comau_smartsix5_position_controller or comau_racer5_080_position_controller) and
+publishes /joint_states and /comau_smart_six/joint_states at 500 Hz. Then stream with
+  sloshlab stream joints.csv --backend ros1
+"""
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add the ``simulate-robot`` subcommand."""
+    p = subparsers.add_parser(
+        "simulate-robot", help="run a joint trajectory on the simulated robot (MuJoCo)",
+        description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("joints", type=Path, nargs="?", default=None,
+                   help="joint trajectory CSV [rad] (not with --serve)")
+    add_robot_argument(p)
+    p.add_argument("-o", "--output", type=Path, default=None, help="MCAP log to write")
+    p.add_argument("--mode", choices=("actuated", "kinematic"), default="actuated")
+    p.add_argument("--dt", type=float, default=2.0,
+                   help="sample period of files without a time column [ms] (default 2)")
+    p.add_argument("--q-offset", default=None, metavar="Q1,...,Q6",
+                   help="subtracted from every row [deg]")
+    p.add_argument("--tool-offset", default="0,0,80", metavar="X,Y,Z",
+                   help="TCP in the flange frame [mm] (default 0,0,80: the lab's container)")
+    p.add_argument("--video", type=Path, default=None,
+                   help="preview MP4 of the two support cameras side by side")
+    p.add_argument("--overview", action="store_true",
+                   help="add the overview camera (the whole arm) to the video")
+    p.add_argument("--fps", type=float, default=15.0, help="video frame rate (default 15)")
+    p.add_argument("--size", default="640x360", help="video size per view WxH (default 640x360)")
+    p.add_argument("--html", type=Path, default=None, help="self-contained HTML viewer to write")
+    p.add_argument("--max-error", type=float, default=None,
+                   help="fail (exit 3) if a joint error exceeds this [deg]")
+    g = p.add_argument_group("ROS node (--serve)")
+    g.add_argument("--serve", choices=("ros1", "dds"), default=None,
+                   help="run as the simulated robot's ROS node on this transport")
+    g.add_argument("--start", default=None, metavar="NAME",
+                   help="initial configuration by name (e.g. matrix2024, rotdec, tilting)")
+    g.add_argument("--q0", default=None, metavar="Q1,...,Q6", help="initial configuration [rad]")
+    g.add_argument("--controller", default=None,
+                   help="controller whose /<controller>/commands is served ('' for none)")
+    g.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
+    p.set_defaults(func=_run)
+
+
+def _serve(args: argparse.Namespace) -> int:
+    from sloshlab.errors import ConfigError
+    from sloshlab.robots import Tool, get_robot
+    from sloshlab.simulation.ros import SimulatedRobotNode
+
+    robot = get_robot(args.robot)
+    q0: list[float] | None = None
+    if args.start is not None:
+        if args.start not in robot.start_configurations:
+            msg = (f"unknown start configuration {args.start!r} of the {robot.name}; "
+                   f"known: {sorted(robot.start_configurations)}")
+            raise ConfigError(msg)
+        q0 = [float(v) for v in robot.start_configurations[args.start]]
+    if args.q0 is not None:
+        q0 = parse_vector(args.q0, 6, name="--q0")
+    tool = Tool.from_offset(parse_vector(args.tool_offset, 3, name="--tool-offset", scale=1e-3))
+    node = SimulatedRobotNode(robot, backend=args.serve, q0=q0, mode=args.mode,
+                              controller=args.controller, tool=tool, record=False)
+    node.start()
+    topics = "/comau_smart_six/joint_command" + (f", /{node.controller}/commands" if node.controller else "")
+    print(f"simulated {robot.name} serving on {args.serve} ({args.mode} mode): commands on {topics}; "
+          "state on /joint_states, /comau_smart_six/joint_states", flush=True)
+    try:
+        node.spin(args.duration)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        node.stop()
+    print(f"stopped after {node.cycles} cycles, {node.commands_received} commands "
+          f"({node.rejected} rejected), max cycle lateness {node.max_lateness * 1e3:.2f} ms")
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    import math
+
+    import numpy as np
+
+    from sloshlab.errors import ConfigError
+    from sloshlab.robots import Tool
+    from sloshlab.simulation import build_description, simulate_joint_trajectory
+    from sloshlab.trajectory.io import read_joint_csv
+
+    if args.serve is not None:
+        return _serve(args)
+    if args.joints is None:
+        msg = "simulate-robot needs a joint CSV (or --serve ros1|dds to run as a ROS node)"
+        raise ConfigError(msg)
+    offset = None
+    if args.q_offset is not None:
+        offset = parse_vector(args.q_offset, 6, name="--q-offset", scale=math.pi / 180.0)
+    traj = read_joint_csv(args.joints, dt=args.dt * 1e-3, q_offset=offset)
+    tool = Tool.from_offset(parse_vector(args.tool_offset, 3, name="--tool-offset", scale=1e-3))
+    try:
+        width, height = (int(v) for v in args.size.lower().split("x"))
+    except ValueError as err:
+        msg = f"--size must be WxH such as 640x360, got {args.size!r}"
+        raise ConfigError(msg) from err
+    on_frame = None
+    video = None
+    cameras = None
+    if args.video is not None:
+        from sloshlab.simulation.video import PreviewVideo
+
+        video = PreviewVideo(args.video, fps=args.fps)
+        cameras = ("camera_left", "camera_right") + (("overview",) if args.overview else ())
+
+        def on_frame(_t: float, views: dict[str, np.ndarray]) -> None:
+            video.add(views)
+
+    try:
+        run = simulate_joint_trajectory(args.robot, traj.t, traj.q, mode=args.mode, tool=tool,
+                                        on_frame=on_frame, fps=args.fps, width=width, height=height,
+                                        cameras=cameras)
+    finally:
+        if video is not None:
+            video.close()
+    print(f"{args.joints}: {run.summary()}")
+    if args.output is not None:
+        from sloshlab.simulation.record import write_run_mcap
+
+        write_run_mcap(run, args.output)
+        print(f"wrote {args.output} ({len(run.t)} samples: commanded, measured, container pose)")
+    if video is not None:
+        print(f"wrote {args.video} ({video.n_frames} frames at {args.fps:g} fps)")
+    if args.html is not None:
+        from sloshlab.simulation.viewer import write_html_viewer
+
+        info = (f"max joint error {math.degrees(run.tracking.max_joint_error):.4f} deg"
+                if args.mode == "actuated" else "kinematic playback")
+        write_html_viewer(build_description(args.robot, tool=tool), run.t, run.q, args.html,
+                          title=f"sloshlab - {args.joints.name}", info=info)
+        print(f"wrote {args.html}")
+    failed = run.collided
+    if args.max_error is not None and math.degrees(run.tracking.max_joint_error) > args.max_error:
+        print(f"FAILED: max joint error {math.degrees(run.tracking.max_joint_error):.4f} deg "
+              f"> --max-error {args.max_error:g} deg")
+        failed = True
+    return 3 if failed else 0

@@ -1,0 +1,316 @@
+"""ROS 2 wire-compatible publish/subscribe through Cyclone DDS (PyPI ``cyclonedds``).
+
+Without rclpy, sloshlab still speaks to ROS 2 nodes on their wire protocol: a ROS 2 topic
+``/joint_states`` is the DDS topic ``rt/joint_states`` with the type name
+``sensor_msgs::msg::dds_::JointState_``, and the samples are XCDR1 little-endian (CDR_LE,
+encapsulation ``00 01 00 00``), exactly what rmw_cyclonedds_cpp sends. The bytes are
+checked against rosbags' serializer in the tests.
+
+QoS: reliable, volatile, keep-last 10 -- ROS 2's default profile.
+
+The participant is created once per process (domain ``ROS_DOMAIN_ID``, default 0). When
+``CYCLONEDDS_URI`` is unset, a loopback-only configuration (:func:`loopback_config`:
+interface ``lo``, no multicast, unicast peer 127.0.0.1) is used, so nothing leaves the
+machine unless the user configures it.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import threading
+import time
+from collections.abc import Callable, Sequence
+from functools import cache
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sloshlab._optional import require
+from sloshlab.errors import RosError
+from sloshlab.execution.core import JointState
+
+__all__ = [
+    "CommandArrayPublisher",
+    "CommandArraySubscriber",
+    "JointStatePublisher",
+    "JointStateSubscriber",
+    "dds_topic_name",
+    "loopback_config",
+    "participant",
+    "types",
+]
+
+_DEG = math.pi / 180.0
+
+
+def loopback_config() -> str:
+    """Cyclone DDS XML that keeps all traffic on 127.0.0.1 (unicast discovery)."""
+    return (
+        '<CycloneDDS xmlns="https://cdds.io/config"><Domain Id="any"><General>'
+        '<Interfaces><NetworkInterface name="lo"/></Interfaces>'
+        "<AllowMulticast>false</AllowMulticast></General><Discovery>"
+        "<ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>30</MaxAutoParticipantIndex>"
+        '<Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>'
+    )
+
+
+def dds_topic_name(topic: str) -> str:
+    """ROS 2 topic -> DDS topic: ``/a/b`` -> ``rt/a/b``.
+
+    >>> dds_topic_name("/comau_smartsix5_position_controller/commands")
+    'rt/comau_smartsix5_position_controller/commands'
+    """
+    name = topic.strip()
+    if not name or name == "/":
+        msg = f"invalid topic name {topic!r}"
+        raise RosError(msg)
+    return "rt/" + name.lstrip("/")
+
+
+@cache
+def types() -> SimpleNamespace:
+    """The IDL types (``Time_``, ``Header_``, ``JointState_``, ``Float64MultiArray_`` ...)."""
+    require("cyclonedds", extra="ros", purpose="sloshlab.execution.dds")
+    from sloshlab.execution import _dds_types as m
+
+    return SimpleNamespace(**{name: getattr(m, name) for name in m.__all__})
+
+
+_PARTICIPANT: Any = None
+_PLOCK = threading.Lock()
+
+
+def participant() -> Any:
+    """This process' DomainParticipant (created on first use)."""
+    global _PARTICIPANT
+    with _PLOCK:
+        if _PARTICIPANT is None:
+            require("cyclonedds", extra="ros", purpose="sloshlab.execution.dds")
+            from cyclonedds.domain import DomainParticipant
+
+            os.environ.setdefault("CYCLONEDDS_URI", loopback_config())
+            try:
+                domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
+            except ValueError as err:
+                msg = f"ROS_DOMAIN_ID must be an integer, got {os.environ['ROS_DOMAIN_ID']!r}"
+                raise RosError(msg) from err
+            try:
+                _PARTICIPANT = DomainParticipant(domain)
+            except Exception as err:
+                msg = f"cannot create a Cyclone DDS participant on domain {domain}: {err}"
+                raise RosError(msg) from err
+        return _PARTICIPANT
+
+
+def _qos() -> Any:
+    from cyclonedds.core import Policy, Qos
+    from cyclonedds.util import duration
+
+    return Qos(Policy.Reliability.Reliable(max_blocking_time=duration(milliseconds=100)),
+               Policy.History.KeepLast(10), Policy.Durability.Volatile)
+
+
+def _time(stamp: float) -> Any:
+    T = types()
+    sec = math.floor(stamp)
+    nsec = int(round((stamp - sec) * 1e9))
+    if nsec >= 1_000_000_000:
+        sec, nsec = sec + 1, nsec - 1_000_000_000
+    return T.Time_(sec=int(sec), nanosec=nsec)
+
+
+def joint_state_sample(state: JointState, *, scale: float = 1.0, frame_id: str = "") -> Any:
+    """A ``JointState_`` sample from a :class:`~sloshlab.execution.core.JointState`."""
+    T = types()
+    return T.JointState_(
+        header=T.Header_(stamp=_time(state.stamp), frame_id=frame_id),
+        name=list(state.name),
+        position=[float(x) * scale for x in state.position],
+        velocity=[float(x) * scale for x in state.velocity],
+        effort=[float(x) for x in state.effort])
+
+
+class _Writer:
+    def __init__(self, topic: str, idl_type: Any) -> None:
+        from cyclonedds.pub import DataWriter
+        from cyclonedds.topic import Topic
+
+        self.topic = topic
+        dp = participant()
+        self._topic = Topic(dp, dds_topic_name(topic), idl_type, qos=_qos())
+        self._writer = DataWriter(dp, self._topic, qos=_qos())
+
+    def wait_for_subscribers(self, n: int = 1, timeout: float = 5.0) -> None:
+        """Block until ``n`` readers are matched (RosError after ``timeout`` [s])."""
+        end = time.monotonic() + timeout
+        while len(self._writer.get_matched_subscriptions()) < n:
+            if time.monotonic() > end:
+                msg = f"no DDS reader matched {dds_topic_name(self.topic)} within {timeout:g} s"
+                raise RosError(msg)
+            time.sleep(0.01)
+
+    def close(self) -> None:
+        """Delete the writer (the participant stays for the process)."""
+        self._writer = None
+        self._topic = None
+
+
+class JointStatePublisher(_Writer):
+    """Publish ``sensor_msgs/msg/JointState`` on ``rt/<topic>``; a JointCommandSink.
+
+    Parameters
+    ----------
+    topic : str
+        ROS 2 topic, e.g. ``/joint_states``.
+    joint_names : sequence of str
+    degrees : bool, optional
+        Send degrees (the lab's old driver convention).
+    """
+
+    def __init__(self, topic: str, joint_names: Sequence[str], *, degrees: bool = False) -> None:
+        super().__init__(topic, types().JointState_)
+        self.joint_names = tuple(joint_names)
+        self.scale = 1.0 / _DEG if degrees else 1.0
+
+    def send(self, q: NDArray[np.float64], stamp: float,
+             velocity: NDArray[np.float64] | None = None) -> None:
+        """Publish position ``q`` [rad], header stamp = wall clock now."""
+        vel = np.zeros(0) if velocity is None else np.asarray(velocity)
+        self._writer.write(joint_state_sample(JointState(time.time(), self.joint_names, q, vel),
+                                              scale=self.scale))
+
+    def publish(self, state: JointState) -> None:
+        """Publish a full joint state (``stamp`` 0 means now)."""
+        if state.stamp <= 0:
+            state = JointState(time.time(), state.name or self.joint_names, state.position,
+                               state.velocity, state.effort)
+        self._writer.write(joint_state_sample(state, scale=self.scale))
+
+
+class CommandArrayPublisher(_Writer):
+    """Publish ``std_msgs/msg/Float64MultiArray`` (a ForwardCommandController's input)."""
+
+    def __init__(self, topic: str) -> None:
+        super().__init__(topic, types().Float64MultiArray_)
+        self._T = types()
+
+    def send(self, q: NDArray[np.float64], stamp: float,
+             velocity: NDArray[np.float64] | None = None) -> None:
+        """Publish ``q`` [rad] as the array's data (empty layout, as ros2 topic pub does)."""
+        self._writer.write(self._T.Float64MultiArray_(data=[float(x) for x in q]))
+
+
+class _Reader:
+    def __init__(self, topic: str, idl_type: Any) -> None:
+        from cyclonedds.core import Listener
+        from cyclonedds.sub import DataReader
+        from cyclonedds.topic import Topic
+
+        self.topic = topic
+        self.count = 0
+        dp = participant()
+        self._topic = Topic(dp, dds_topic_name(topic), idl_type, qos=_qos())
+        listener = Listener(on_data_available=self._on_data)
+        self._reader = DataReader(dp, self._topic, qos=_qos(), listener=listener)
+        self._closed = False
+
+    def _on_data(self, reader: Any) -> None:
+        if self._closed:
+            return
+        rx = time.monotonic()
+        for sample in reader.take(N=100):
+            self.count += 1
+            self._handle(sample, rx)
+
+    def _handle(self, sample: Any, rx: float) -> None:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def close(self) -> None:
+        """Stop delivering samples."""
+        self._closed = True
+        if self._reader is not None:
+            self._reader.set_listener(None)
+        self._reader = None
+        self._topic = None
+
+
+class JointStateSubscriber(_Reader):
+    """Subscribe to ``sensor_msgs/msg/JointState`` on ``rt/<topic>``; a JointStateSource.
+
+    Parameters
+    ----------
+    topic : str
+    callback : callable, optional
+        ``callback(state)`` in Cyclone's listener thread.
+    degrees : bool, optional
+        The topic carries degrees (converted to radians here).
+    """
+
+    def __init__(self, topic: str, *, callback: Callable[[JointState], None] | None = None,
+                 degrees: bool = False) -> None:
+        self.callback = callback
+        self.scale = _DEG if degrees else 1.0
+        self._latest: JointState | None = None
+        self._cond = threading.Condition()
+        self._seq = 0
+        super().__init__(topic, types().JointState_)
+
+    def _handle(self, s: Any, rx: float) -> None:
+        self._seq += 1
+        st = JointState(
+            stamp=s.header.stamp.sec + 1e-9 * s.header.stamp.nanosec, name=tuple(s.name),
+            position=np.array(s.position, dtype=np.float64) * self.scale,
+            velocity=np.array(s.velocity, dtype=np.float64) * self.scale,
+            effort=np.array(s.effort, dtype=np.float64), received=rx, seq=self._seq)
+        with self._cond:
+            self._latest = st
+            self._cond.notify_all()
+        cb = self.callback
+        if cb is not None:
+            cb(st)
+
+    def latest(self) -> JointState | None:
+        """The newest state, or None."""
+        return self._latest
+
+    def wait_for_state(self, timeout: float) -> JointState:
+        """Block until a state arrives (RosError after ``timeout`` [s])."""
+        with self._cond:
+            ok = self._cond.wait_for(lambda: self._latest is not None, timeout)
+        if not ok or self._latest is None:
+            msg = (f"no sensor_msgs/msg/JointState on {dds_topic_name(self.topic)} within "
+                   f"{timeout:g} s (is the publisher running on ROS_DOMAIN_ID "
+                   f"{os.environ.get('ROS_DOMAIN_ID', '0')}?)")
+            raise RosError(msg)
+        return self._latest
+
+
+class CommandArraySubscriber(_Reader):
+    """Subscribe to ``std_msgs/msg/Float64MultiArray`` commands (a simulator's input).
+
+    Parameters
+    ----------
+    topic : str
+    callback : callable, optional
+        ``callback(q, received)``.
+    """
+
+    def __init__(self, topic: str, *,
+                 callback: Callable[[NDArray[np.float64], float], None] | None = None) -> None:
+        self.callback = callback
+        self._latest: tuple[NDArray[np.float64], float] | None = None
+        super().__init__(topic, types().Float64MultiArray_)
+
+    def _handle(self, s: Any, rx: float) -> None:
+        q = np.array(s.data, dtype=np.float64)
+        self._latest = (q, rx)
+        cb = self.callback
+        if cb is not None:
+            cb(q, rx)
+
+    def latest_command(self) -> tuple[NDArray[np.float64], float] | None:
+        """``(q, received)`` of the newest command, or None."""
+        return self._latest

@@ -1,0 +1,459 @@
+"""ROS 1 actionlib servers and clients: FollowJointTrajectory and the thesis' EE action.
+
+Servers (``actionlib.ActionServer``, so that bad goals are *rejected* with a reason, as
+ros2_control does, rather than accepted and aborted):
+
+* :class:`FollowJointTrajectoryServer` -- ``control_msgs/FollowJointTrajectory`` on
+  ``<controller>/follow_joint_trajectory`` with the rules of :mod:`.jtc`;
+* :class:`EETrajectoryServer` -- ``sloshlab_msgs/ExecuteEETrajectory`` (thesis §3.2.3)
+  with the rules of :mod:`.ee_action`.
+
+Both stream through :class:`~sloshlab.execution.streamer.Streamer` (500 Hz, safe stops,
+watchdog, master monitor), publish feedback at ``feedback_rate``, honour cancel by
+decelerating to rest, and preempt an active goal when a new one arrives (the old one is
+brought to rest and aborted with "preempted by a new goal"; the new one is then
+validated against the state the arm stopped in).
+
+Clients (:func:`send_fjt_goal`, :func:`send_ee_goal`) guard against actionlib's
+start-up race (wait for the server, for the goal subscriber and for a status message).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sloshlab.errors import ConfigError, RosError
+from sloshlab.execution import ee_action, jtc
+from sloshlab.execution.core import JointState
+from sloshlab.execution.streamer import StreamConfig, Streamer, StreamResult
+
+__all__ = [
+    "ActionOutcome",
+    "EETrajectoryServer",
+    "FollowJointTrajectoryServer",
+    "send_ee_goal",
+    "send_fjt_goal",
+]
+
+DEFAULT_FJT_NS = "/pos_joint_traj_controller/follow_joint_trajectory"
+DEFAULT_EE_NS = "/execute_ee_trajectory"
+
+
+def _actionlib() -> Any:
+    from sloshlab.execution.ros1_msgs import import_rospy
+
+    import_rospy()
+    try:
+        import actionlib
+    except ImportError as err:
+        msg = "actionlib is missing; apt-get install python3-actionlib python3-actionlib-msgs"
+        raise RosError(msg) from err
+    return actionlib
+
+
+class _ExecServer:
+    """Common goal handling of the two servers (subclasses prepare goals and results)."""
+
+    action_cls: Any = None
+
+    def __init__(self, ns: str, robot_name: str = "smartsix", *, controller: str | None = None,
+                 command_topic: str | None = None, state_topic: str | None = None,
+                 degrees: bool = False, stream_config: StreamConfig | None = None,
+                 feedback_rate: float = 50.0, state_timeout: float = 0.5) -> None:
+        from sloshlab.execution import ros1
+        from sloshlab.execution.player import _endpoints
+        from sloshlab.robots import get_robot
+
+        actionlib = _actionlib()
+        self.robot = get_robot(robot_name)
+        self.ns = ns
+        self.stream_config = stream_config or StreamConfig()
+        if not feedback_rate > 0:
+            msg = f"feedback_rate must be > 0 Hz, got {feedback_rate}"
+            raise ConfigError(msg)
+        self.feedback_every = max(1, round(500.0 / feedback_rate))
+        self.state_timeout = state_timeout
+        ros1.init_node("sloshlab_action_server")
+        self.sink, self.source, self.health, self._closers = _endpoints(
+            "ros1", joint_names=tuple(self.robot.joint_names), command_topic=command_topic,
+            state_topic=state_topic, controller=controller, degrees=degrees)
+        self._lock = threading.Lock()
+        self._active: tuple[Any, Streamer, threading.Thread] | None = None
+        self._preempted: set[int] = set()
+        self.server = actionlib.ActionServer(ns, self.action_cls, self._goal_cb, self._cancel_cb,
+                                             auto_start=False)
+        self.server.start()
+
+    # -- to be provided by subclasses
+    def prepare(self, goal: Any, q_now: NDArray[np.float64]) -> tuple[int, str, Any]:
+        raise NotImplementedError
+
+    def result(self, code: int, text: str, progress: float) -> Any:
+        raise NotImplementedError
+
+    def feedback(self, k: int, desired: NDArray[np.float64], actual: JointState | None, prepared: Any) -> Any:
+        raise NotImplementedError
+
+    def after_stream(self, res: StreamResult, prepared: Any) -> tuple[int, str]:
+        return 0, ""
+
+    def path_check(self, prepared: Any, desired: NDArray[np.float64], actual: JointState) -> str | None:
+        return None
+
+    codes: dict[str, int] = {}
+
+    # -- goal handling
+    def _current_state(self) -> NDArray[np.float64] | str:
+        st = self.source.latest()
+        if st is None or time.monotonic() - st.received > self.state_timeout:
+            return (f"no recent joint state on {self.source.topic} (newest is "
+                    f"{'missing' if st is None else f'{time.monotonic() - st.received:.2f} s old'})")
+        try:
+            return st.ordered(self.robot.joint_names)
+        except Exception as err:  # noqa: BLE001 - reported to the client
+            return str(err)
+
+    def _goal_cb(self, gh: Any) -> None:
+        with self._lock:
+            active = self._active
+        if active is not None:
+            old_gh, st, th = active
+            self._preempted.add(id(old_gh))
+            st.abort("preempted by a new goal")
+            th.join(timeout=10.0)
+        q_now = self._current_state()
+        if isinstance(q_now, str):
+            gh.set_rejected(self.result(self.codes["invalid"], q_now, 0.0), q_now)
+            return
+        code, text, prepared = self.prepare(gh.get_goal(), q_now)
+        if code != 0:
+            gh.set_rejected(self.result(code, text, 0.0), text)
+            return
+        gh.set_accepted("accepted")
+        streamer = Streamer(prepared.trajectory, self.sink, self.robot, source=self.source,
+                            config=self.stream_config, health=self.health)
+        streamer.on_cycle = self._make_on_cycle(gh, streamer, prepared)
+        th = threading.Thread(target=self._execute, args=(gh, streamer, prepared), daemon=True,
+                              name="sloshlab-action-exec")
+        with self._lock:
+            self._active = (gh, streamer, th)
+        th.start()
+
+    def _make_on_cycle(self, gh: Any, streamer: Streamer, prepared: Any) -> Callable[..., None]:
+        state = {"path_error": None}
+
+        def on_cycle(k: int, q: NDArray[np.float64], fb: JointState | None) -> None:
+            if fb is not None and state["path_error"] is None:
+                err = self.path_check(prepared, q, fb)
+                if err:
+                    state["path_error"] = err
+                    streamer.abort(err)
+            if k % self.feedback_every == 0:
+                gh.publish_feedback(self.feedback(k, q, fb, prepared))
+
+        return on_cycle
+
+    def _execute(self, gh: Any, streamer: Streamer, prepared: Any) -> None:
+        try:
+            res = streamer.run()
+        except Exception as err:  # noqa: BLE001 - the goal must end, whatever failed
+            text = f"execution failed: {err}"
+            gh.set_aborted(self.result(self.codes["aborted"], text, 0.0), text)
+            self._clear(gh)
+            return
+        if res.status == "canceled":
+            text = "canceled; the arm decelerated to rest"
+            gh.set_canceled(self.result(self.codes["canceled"], text, res.progress), text)
+        elif res.status == "aborted":
+            code = self.codes["path"] if res.reason.startswith("path tolerance") else self.codes["aborted"]
+            gh.set_aborted(self.result(code, res.reason, res.progress), res.reason)
+        else:
+            code, text = self.after_stream(res, prepared)
+            if code == 0:
+                gh.set_succeeded(self.result(0, "", res.progress), "succeeded")
+            else:
+                gh.set_aborted(self.result(code, text, res.progress), text)
+        self._clear(gh)
+
+    def _clear(self, gh: Any) -> None:
+        with self._lock:
+            if self._active is not None and self._active[0] is gh:
+                self._active = None
+
+    def _cancel_cb(self, gh: Any) -> None:
+        with self._lock:
+            active = self._active
+        if active is not None and active[0].get_goal_id().id == gh.get_goal_id().id:
+            active[1].cancel("canceled by the client")
+
+    def wait_idle(self, timeout: float) -> bool:
+        """Wait until no goal is executing; True if idle."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            with self._lock:
+                if self._active is None:
+                    return True
+            time.sleep(0.01)
+        return False
+
+    def close(self) -> None:
+        """Stop any goal (decelerating to rest) and release the endpoints."""
+        with self._lock:
+            active = self._active
+        if active is not None:
+            active[1].abort("server shutting down")
+            active[2].join(timeout=10.0)
+        for c in self._closers:
+            c.close()
+
+
+class FollowJointTrajectoryServer(_ExecServer):
+    """control_msgs/FollowJointTrajectory with the ros2_control rules (see :mod:`.jtc`)."""
+
+    codes = {"invalid": jtc.INVALID_GOAL, "aborted": jtc.INVALID_GOAL,
+             "canceled": jtc.SUCCESSFUL, "path": jtc.PATH_TOLERANCE_VIOLATED}
+
+    def __init__(self, ns: str = DEFAULT_FJT_NS, robot_name: str = "smartsix", **kw: Any) -> None:
+        from sloshlab.execution.ros1_msgs import control_msgs
+
+        self.cm = control_msgs()
+        self.action_cls = self.cm.FollowJointTrajectoryAction
+        super().__init__(ns, robot_name, **kw)
+
+    def prepare(self, goal: Any, q_now: NDArray[np.float64]) -> tuple[int, str, Any]:
+        """Translate the ROS goal and apply :func:`.jtc.prepare_goal`."""
+        from sloshlab.execution.ros1_msgs import import_rospy
+
+        rospy = import_rospy()
+        tr = goal.trajectory
+
+        def tol(items: Sequence[Any]) -> dict[str, jtc.JointTolerance]:
+            return {t.name: jtc.JointTolerance(t.position, t.velocity, t.acceleration) for t in items}
+
+        g = jtc.TrajectoryGoal(
+            joint_names=tuple(tr.joint_names),
+            time_from_start=[p.time_from_start.to_sec() for p in tr.points],
+            positions=[list(p.positions) for p in tr.points],
+            velocities=[list(p.velocities) for p in tr.points],
+            accelerations=[list(p.accelerations) for p in tr.points],
+            path_tolerance=tol(goal.path_tolerance), goal_tolerance=tol(goal.goal_tolerance),
+            goal_time_tolerance=goal.goal_time_tolerance.to_sec(),
+            header_stamp=tr.header.stamp.to_sec())
+        p = jtc.prepare_goal(g, self.robot, q_now, now=rospy.Time.now().to_sec())
+        return p.error_code, p.error_string, p
+
+    def result(self, code: int, text: str, progress: float) -> Any:
+        """A FollowJointTrajectoryResult."""
+        return self.cm.FollowJointTrajectoryResult(error_code=code, error_string=text)
+
+    def path_check(self, prepared: Any, desired: NDArray[np.float64], actual: JointState) -> str | None:
+        """Path tolerance against the measured state (see :class:`.jtc.GoalMonitor`)."""
+        return jtc.GoalMonitor(prepared, self.robot.joint_names).check_path(
+            desired, actual.ordered(self.robot.joint_names))
+
+    def feedback(self, k: int, desired: NDArray[np.float64], actual: JointState | None, prepared: Any) -> Any:
+        """FollowJointTrajectoryFeedback: desired, actual and error points."""
+        from sloshlab.execution.ros1_msgs import import_rospy
+
+        rospy = import_rospy()
+        from trajectory_msgs.msg import JointTrajectoryPoint
+
+        fb = self.cm.FollowJointTrajectoryFeedback()
+        fb.header.stamp = rospy.Time.now()
+        fb.joint_names = list(self.robot.joint_names)
+        t = rospy.Duration.from_sec(k * prepared.trajectory.dt)
+        fb.desired = JointTrajectoryPoint(positions=list(desired), time_from_start=t)
+        if actual is not None:
+            a = actual.ordered(self.robot.joint_names)
+            fb.actual = JointTrajectoryPoint(positions=list(a), time_from_start=t)
+            fb.error = JointTrajectoryPoint(positions=list(desired - a), time_from_start=t)
+        return fb
+
+    def after_stream(self, res: StreamResult, prepared: Any) -> tuple[int, str]:
+        """Wait up to goal_time for the goal tolerances (ros2_control's success rule)."""
+        mon = jtc.GoalMonitor(prepared, self.robot.joint_names)
+        end = time.monotonic() + prepared.goal_time
+        problem: str | None = "no joint state"
+        while True:
+            st = self.source.latest()
+            if st is not None:
+                vel = st.velocity if st.velocity.size == 6 else None
+                problem = mon.check_goal(st.ordered(self.robot.joint_names), vel)
+                if problem is None:
+                    return 0, ""
+            if time.monotonic() > end:
+                return jtc.GOAL_TOLERANCE_VIOLATED, problem or "goal tolerance violated"
+            time.sleep(0.005)
+
+
+class EETrajectoryServer(_ExecServer):
+    """sloshlab_msgs/ExecuteEETrajectory: the thesis' end-effector action (§3.2.3)."""
+
+    codes = {"invalid": ee_action.INVALID_GOAL, "aborted": ee_action.ABORTED,
+             "canceled": ee_action.CANCELED, "path": ee_action.ABORTED}
+
+    def __init__(self, ns: str = DEFAULT_EE_NS, robot_name: str = "smartsix", *,
+                 tool: NDArray[np.float64] | None = None, **kw: Any) -> None:
+        from sloshlab.execution.ros1_msgs import sloshlab_msgs
+
+        self.sm = sloshlab_msgs()
+        self.action_cls = self.sm.ExecuteEETrajectoryAction
+        self.tool = tool
+        super().__init__(ns, robot_name, **kw)
+
+    def prepare(self, goal: Any, q_now: NDArray[np.float64]) -> tuple[int, str, Any]:
+        """Null first pose, compose with FK(q_now), IK, validation (:mod:`.ee_action`)."""
+        if goal.robot and goal.robot != self.robot.name:
+            text = f"the goal is for robot {goal.robot!r}; this server drives {self.robot.name!r}"
+            return ee_action.INVALID_GOAL, text, None
+        poses = np.array([[p.position.x, p.position.y, p.position.z, p.orientation.x, p.orientation.y,
+                           p.orientation.z, p.orientation.w] for p in goal.poses], dtype=np.float64)
+        plan = ee_action.plan_ee_goal(self.robot, np.asarray(goal.time_from_start, dtype=np.float64),
+                                      poses.reshape(-1, 7), q_now, tool=self.tool)
+        return plan.error_code, plan.error_string, plan
+
+    def result(self, code: int, text: str, progress: float) -> Any:
+        """An ExecuteEETrajectoryResult."""
+        return self.sm.ExecuteEETrajectoryResult(error_code=code, error_string=text, executed_time=progress)
+
+    def feedback(self, k: int, desired: NDArray[np.float64], actual: JointState | None, prepared: Any) -> Any:
+        """ExecuteEETrajectoryFeedback."""
+        fb = self.sm.ExecuteEETrajectoryFeedback(index=k, time_from_start=k * prepared.trajectory.dt,
+                                                 desired_positions=list(desired))
+        if actual is not None:
+            fb.actual_positions = list(actual.ordered(self.robot.joint_names))
+        return fb
+
+
+# ------------------------------------------------------------------ clients
+@dataclass(slots=True)
+class ActionOutcome:
+    """End of an action goal, as the client saw it.
+
+    Attributes
+    ----------
+    state : str
+        actionlib terminal state: ``SUCCEEDED``, ``ABORTED``, ``REJECTED``, ``PREEMPTED``, ...
+    error_code : int
+    error_string : str
+    n_feedback : int
+    """
+
+    state: str
+    error_code: int
+    error_string: str
+    n_feedback: int
+
+    @property
+    def ok(self) -> bool:
+        """True for SUCCEEDED with error code 0."""
+        return self.state == "SUCCEEDED" and self.error_code == 0
+
+
+_STATES = {0: "PENDING", 1: "ACTIVE", 2: "PREEMPTED", 3: "SUCCEEDED", 4: "ABORTED", 5: "REJECTED",
+           6: "PREEMPTING", 7: "RECALLING", 8: "RECALLED", 9: "LOST"}
+
+
+def _run_client(ns: str, action_cls: Any, goal: Any, *, timeout: float,
+                feedback_cb: Callable[[Any], None] | None, cancel_after: float | None) -> ActionOutcome:
+    from sloshlab.execution import ros1
+
+    actionlib = _actionlib()
+    ros1.init_node("sloshlab_action_client")
+    client = actionlib.SimpleActionClient(ns, action_cls)
+    if not client.wait_for_server(ros1.import_rospy().Duration(min(timeout, 10.0))):
+        msg = f"no action server at {ns} (is 'sloshlab action ...-server' running?)"
+        raise RosError(msg)
+    # actionlib's start-up race: make sure the server hears our goal and we hear its status
+    ac = client.action_client
+    end = time.monotonic() + 5.0
+    while ac.pub_goal.get_num_connections() == 0 and time.monotonic() < end:
+        time.sleep(0.01)
+    time.sleep(0.3)
+    n_fb = [0]
+
+    def on_fb(fb: Any) -> None:
+        n_fb[0] += 1
+        if feedback_cb is not None:
+            feedback_cb(fb)
+
+    client.send_goal(goal, feedback_cb=on_fb)
+    rospy = ros1.import_rospy()
+    if cancel_after is not None:
+        time.sleep(cancel_after)
+        client.cancel_goal()
+    if not client.wait_for_result(rospy.Duration(timeout)):
+        client.cancel_goal()
+        msg = f"the goal on {ns} did not finish within {timeout:g} s; it was canceled"
+        raise RosError(msg)
+    res = client.get_result()
+    state = _STATES.get(client.get_state(), str(client.get_state()))
+    text = client.get_goal_status_text()
+    code = int(getattr(res, "error_code", 0)) if res is not None else 0
+    err = str(getattr(res, "error_string", "") or "") if res is not None else ""
+    return ActionOutcome(state, code, err or (text if state != "SUCCEEDED" else ""), n_fb[0])
+
+
+def send_fjt_goal(
+    t: Sequence[float] | NDArray[np.float64],
+    q: NDArray[np.float64],
+    *,
+    joint_names: Sequence[str],
+    ns: str = DEFAULT_FJT_NS,
+    velocities: NDArray[np.float64] | None = None,
+    goal_time_tolerance: float = 0.0,
+    timeout: float = 60.0,
+    feedback_cb: Callable[[Any], None] | None = None,
+    cancel_after: float | None = None,
+) -> ActionOutcome:
+    """Send a FollowJointTrajectory goal (points at ``t`` [s], positions ``q`` [rad]) and wait."""
+    from sloshlab.execution.ros1_msgs import control_msgs, import_rospy
+
+    rospy = import_rospy()
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    cm = control_msgs()
+    traj = JointTrajectory(joint_names=list(joint_names))
+    for k, (tk, qk) in enumerate(zip(t, q, strict=True)):
+        pt = JointTrajectoryPoint(positions=[float(x) for x in qk],
+                                  time_from_start=rospy.Duration.from_sec(float(tk)))
+        if velocities is not None:
+            pt.velocities = [float(x) for x in velocities[k]]
+        traj.points.append(pt)
+    goal = cm.FollowJointTrajectoryGoal(trajectory=traj,
+                                        goal_time_tolerance=rospy.Duration.from_sec(goal_time_tolerance))
+    return _run_client(ns, cm.FollowJointTrajectoryAction, goal, timeout=timeout,
+                       feedback_cb=feedback_cb, cancel_after=cancel_after)
+
+
+def send_ee_goal(
+    t: Sequence[float] | NDArray[np.float64],
+    poses: NDArray[np.float64],
+    *,
+    ns: str = DEFAULT_EE_NS,
+    robot: str = "",
+    timeout: float = 60.0,
+    feedback_cb: Callable[[Any], None] | None = None,
+    cancel_after: float | None = None,
+) -> ActionOutcome:
+    """Send an EE trajectory goal (relative poses (n, 7) [m, xyzw]) and wait for the result."""
+    from sloshlab.execution.ros1_msgs import import_rospy, sloshlab_msgs
+
+    import_rospy()
+    from geometry_msgs.msg import Point, Pose, Quaternion
+
+    sm = sloshlab_msgs()
+    arr = np.asarray(poses, dtype=np.float64)
+    goal = sm.ExecuteEETrajectoryGoal(
+        robot=robot, time_from_start=[float(x) for x in t],
+        poses=[Pose(position=Point(*map(float, p[:3])), orientation=Quaternion(*map(float, p[3:])))
+               for p in arr])
+    return _run_client(ns, sm.ExecuteEETrajectoryAction, goal, timeout=timeout,
+                       feedback_cb=feedback_cb, cancel_after=cancel_after)
