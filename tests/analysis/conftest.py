@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from slosh_signals import oscillator_series
+from tests.analysis.slosh_signals import oscillator_series
 
 from sloshlab.analysis import Series
 

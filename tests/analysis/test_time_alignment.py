@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from slosh_signals import camera_copy, oscillator_series
+from tests.analysis.slosh_signals import camera_copy, oscillator_series
 
 from sloshlab.analysis import (
     AlignmentError,

@@ -174,3 +174,20 @@ def test_bad_inputs_raise_config_errors():
         ContainerSupport(cameras=(SupportCamera("c", 0.0), SupportCamera("c", 1.0)))
     with pytest.raises(ConfigError, match="no link"):
         build_description("smartsix").link("gripper")
+
+
+def test_descriptions_work_without_mujoco():
+    # The descriptions and the viewer need only numpy/scipy; the simulator names the extra.
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\nsys.modules['mujoco'] = None  # as if the 'sim' extra were missing\n"
+        "import sloshlab.simulation as s\n"
+        "from sloshlab.errors import MissingDependencyError\n"
+        "urdf = s.build_description('smartsix').to_urdf()\n"
+        "try:\n    s.RobotSimulator('smartsix')\nexcept MissingDependencyError as e:\n    print('OK', e)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.startswith("OK") and 'pip install "sloshlab[sim]"' in out.stdout

@@ -185,10 +185,10 @@ def test_racer5_actuated_follows_a_fast_move():
     # limits (the thesis' safety factor of 2): the servos stay within the same bounds.
     robot = get_robot("racer5")
     q0 = robot.start_configurations["wrist_up"]
-    t = np.arange(0.0, 1.0 + 1e-9, 0.002)
+    t = np.arange(0.0, 1.3 + 1e-9, 0.002)  # 1 s of motion, then 0.3 s at rest
     dq = 0.5 * robot.velocity_limits * 2 / np.pi * 0.5  # peak speed = dq * pi / (2 * 1 s)
-    q = q0 + 0.5 * (1 - np.cos(np.pi * t))[:, None] * dq
+    q = q0 + 0.5 * (1 - np.cos(np.pi * np.minimum(t, 1.0)))[:, None] * dq
     run = simulate_joint_trajectory(robot, t, q)
     assert run.tracking.max_joint_error < MAX_JOINT_ERROR, run.tracking.summary()
     assert run.tracking.max_position_error < MAX_TCP_ERROR, run.tracking.summary()
-    assert run.tracking.final_abs.max() < 1e-4
+    assert run.tracking.final_abs.max() < 1e-6  # settled: no steady-state error

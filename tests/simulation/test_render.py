@@ -128,7 +128,13 @@ def test_simulation_run_keeps_frames_at_the_requested_rate():
     robot = get_robot("smartsix")
     t = np.arange(0.0, 0.5, 0.002)
     q = robot.start_configurations["lemniscate"] + np.outer(t, [0.2, 0.0, 0.0, 0.0, 0.0, 1.0])
-    run = simulate_joint_trajectory(robot, t, q, render=True, fps=10.0, width=160, height=90)
-    assert set(run.frames) == {"camera_left", "camera_right"}
-    assert run.frames["camera_left"].shape == (5, 90, 160, 3)
-    np.testing.assert_allclose(run.frame_t, [0.0, 0.1, 0.2, 0.3, 0.4], rtol=0, atol=1e-9)
+    for mode, contacts in (("actuated", True), ("kinematic", False)):
+        run = simulate_joint_trajectory(robot, t, q, mode=mode, check_contacts=contacts, render=True,
+                                        fps=10.0, width=160, height=90)
+        assert set(run.frames) == {"camera_left", "camera_right"}
+        assert run.frames["camera_left"].shape == (5, 90, 160, 3)
+        np.testing.assert_allclose(run.frame_t, [0.0, 0.1, 0.2, 0.3, 0.4], rtol=0, atol=1e-9)
+        # the cameras moved with the support: the liquid fills the same part of every frame
+        for frames in run.frames.values():
+            sizes = [_liquid_mask(f).sum() for f in frames]
+            assert min(sizes) > 0.1 * 160 * 90 and max(sizes) - min(sizes) < 0.02 * 160 * 90, (mode, sizes)

@@ -84,12 +84,13 @@ def test_streamed_trajectory_moves_the_simulated_robot(sim_node, tmp_path):
     assert res.n_feedback > 400  # the driver-state topic runs at 500 Hz
     log = read_log(tmp_path / "forward.mcap")
     assert log.commanded_q.shape == (len(t), 6)
-    # Measured states follow the stream: within the distance the arm moves in a few
-    # cycles of transport latency at the peak speed (|dq| pi / 2 / 1 s ~ 0.63 rad/s).
-    meas_t, meas_q = log.measured_t, log.measured_q
-    k = np.searchsorted(log.commanded_t, meas_t).clip(0, len(t) - 1)
-    moving = (meas_t > log.commanded_t[0]) & (meas_t < log.commanded_t[-1])
-    assert np.abs(meas_q[moving] - log.commanded_q[k[moving]]).max() < 0.05
+    # Measured states lie on the commanded path. (Compared with the nearest commanded
+    # sample, not the one of the same time stamp: on this shared, non-real-time machine
+    # the transport latency varies by tens of milliseconds.)
+    meas_q = log.measured_q
+    dist = np.abs(meas_q[:, None, :] - log.commanded_q[None, :, :]).max(axis=2).min(axis=1)
+    assert dist.max() < 0.02
+    assert np.ptp(meas_q, axis=0).min() > 0.05  # and the robot really moved
     time.sleep(0.3)  # let the servo settle on the last sample
     sub = tr.JointStateSubscriber("/joint_states")
     state = sub.wait_for_state(5.0)

@@ -278,6 +278,17 @@ def write_report(
     ]
     blocks += _family_tables(comparisons)
     blocks.append(("h2", "Per motion"))
+    blocks.append(
+        (
+            "p",
+            "shift: camera time of model time 0 (t_camera = t_model + shift); ±: its 1σ "
+            "standard error from the least-squares refinement; r: correlation of the "
+            "aligned series; next lobe: the best competing alignment and its r (flagged "
+            "ambiguous when within 0.005 of r); peak-method shift: the thesis' alignment "
+            "(§4.3) of the same pair; E_res: mean |error| after the motion end; σ_R: the "
+            "lab's residual integral index.",
+        )
+    )
     for c in comparisons:
         blocks.append(("h3", c.name))
         if c.measured.repair is not None:

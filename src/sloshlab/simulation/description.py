@@ -608,7 +608,9 @@ class RobotDescription:
             out.append(f"{pad}</body>")
 
         emit("base_link", 2, Joint("base", "fixed", "world", "base_link", np.eye(4)))
-        out.append('    <camera name="overview" mode="targetbody" target="link_3" pos="2.6 -2.2 1.9"/>')
+        reach = float(self.robot.opw.c2 + self.robot.opw.c3) / 1.237
+        out.append(f'    <camera name="overview" mode="targetbody" target="link_3" '
+                   f'pos="{_fmt(np.array([2.0, -1.7, 1.5]) * reach)}"/>')
         out.append("  </worldbody>")
         out.append("  <actuator>")
         for i, n in enumerate(self.joint_names):

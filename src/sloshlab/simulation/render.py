@@ -104,6 +104,9 @@ class CameraRig:
         if camera not in self._cameras and camera != OVERVIEW_CAMERA:
             msg = f"camera {camera!r} is not in this rig {list(self._cameras)}"
             raise ConfigError(msg)
+        # Camera and light poses follow the bodies only after mj_camlight (mj_kinematics,
+        # which kinematic playback uses, does not compute them).
+        self._sim._mj.mj_camlight(self._sim.model, self._sim.data)
         self._renderer.update_scene(self._sim.data, camera=camera)
         return np.array(self._renderer.render())
 

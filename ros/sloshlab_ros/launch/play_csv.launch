@@ -1,0 +1,15 @@
+<?xml version="1.0"?>
+<!-- The thesis' CSV player as a node: roslaunch sloshlab_ros play_csv.launch csv:=/path/joints.csv -->
+<launch>
+  <arg name="csv" doc="joint trajectory CSV (t,q1..q6 or q1..q6) [rad]"/>
+  <arg name="robot" default="smartsix"/>
+  <arg name="degrees" default="false"/>
+  <arg name="command_topic" default="/comau_smart_six/joint_command"/>
+  <arg name="state_topic" default="/comau_smart_six/joint_states"/>
+  <arg name="overrun" default="stop"/>
+  <arg name="log" default="" doc="optional MCAP experiment log"/>
+  <arg name="_deg" value="$(eval '--degrees' if arg('degrees') else '')"/>
+  <arg name="_log" value="$(eval ('--log ' + arg('log')) if arg('log') else '')"/>
+  <node pkg="sloshlab_ros" type="joint_csv_player" name="joint_csv_player" output="screen" required="true"
+        args="$(arg csv) --robot $(arg robot) --overrun $(arg overrun) --command-topic $(arg command_topic) --state-topic $(arg state_topic) $(arg _deg) $(arg _log)"/>
+</launch>

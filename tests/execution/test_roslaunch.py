@@ -1,0 +1,83 @@
+"""The catkin package's launch file, brought up with the real roslaunch."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import REPO
+
+pytestmark = pytest.mark.ros
+
+
+def _pids_with(text: str) -> list[int]:
+    pids = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+            except OSError:
+                continue
+            if text in cmd and "pytest" not in cmd:
+                pids.append(int(d.name))
+    return pids
+
+
+def test_driver_side_launch_file(ros_master, ros_node, robot):
+    assert shutil.which("roslaunch"), "roslaunch is missing (apt-get install python3-roslaunch)"
+    env = dict(os.environ, ROS_PACKAGE_PATH=str(REPO / "ros"), PYTHONPATH=str(REPO / "src"),
+               PATH=f"{Path(sys.executable).parent}:{os.environ['PATH']}", ROS_MASTER_URI=ros_master)
+    tag = f"/rl{os.getpid()}"
+    cmd = ["roslaunch", "sloshlab_ros", "driver_side.launch", f"command_topic:={tag}/joint_command",
+           f"state_topic:={tag}/joint_states", f"ee_action:={tag}/ee", f"fjt_action:={tag}/fjt",
+           "overrun:=warn"]
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True)
+    try:
+        from sloshlab.execution import ros1
+        from sloshlab.execution.ros1_actions import send_fjt_goal
+
+        states = ros1.JointStateSubscriber(f"{tag}/joint_states")
+        try:
+            st = states.wait_for_state(40)
+        except Exception:
+            os.killpg(proc.pid, signal.SIGINT)
+            print(proc.communicate(timeout=30)[0])
+            raise
+        q0 = st.ordered(robot.joint_names)
+        q1 = q0 + np.array([0.05, 0, 0, 0, 0, 0.1])
+        end = time.monotonic() + 40
+        while True:  # the servers start after the driver
+            try:
+                out = send_fjt_goal([0.5], np.array([q1]), joint_names=robot.joint_names,
+                                    ns=f"{tag}/fjt", timeout=20)
+                break
+            except Exception:
+                if time.monotonic() > end:
+                    raise
+                time.sleep(0.5)
+        assert out.ok, out
+        time.sleep(0.1)
+        np.testing.assert_allclose(states.latest().ordered(robot.joint_names), q1, rtol=0, atol=1e-3)
+        states.close()
+    finally:
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            log, _ = proc.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            log, _ = proc.communicate()
+    assert "comau_smart_six_driver" in log, log
+    # roslaunch stopped every node it started
+    end = time.monotonic() + 10
+    while _pids_with(f"{tag}/joint_command") and time.monotonic() < end:
+        time.sleep(0.1)
+    assert _pids_with(f"{tag}/joint_command") == []
