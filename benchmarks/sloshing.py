@@ -64,11 +64,22 @@ def _motion(phase: float = 0.0) -> object:
 
 
 def _best(fn, repeat: int) -> float:
+    """Best wall time of ``repeat`` runs [s] (the machine may be shared: best-of-N)."""
     best = np.inf
     for _ in range(repeat):
         t0 = time.perf_counter()
         fn()
         best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def _best_cpu(fn, repeat: int) -> float:
+    """Best process CPU time of ``repeat`` runs [s] (all threads summed)."""
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.process_time()
+        fn()
+        best = min(best, time.process_time() - t0)
     return best
 
 
@@ -84,10 +95,12 @@ def main() -> None:
     U = motion.model_inputs()[None]
     print(
         f"motion: {DURATION:.0f} s at {FS:.0f} Hz ({U.shape[1]} samples); one core for "
-        f"single motions; {os.cpu_count()} cores for the batch"
+        f"single motions; {os.cpu_count()} cores for the batch; load average "
+        f"{os.getloadavg()[0]:.1f} (best of N; the machine may be shared)"
     )
     print(
-        f"{'model':<13}{'rk4 core [ms]':>14}{'predict [ms]':>14}{'x real time':>13}"
+        f"{'model':<13}{'rk4 core [ms]':>14}{'cpu [ms]':>10}{'predict [ms]':>14}"
+        f"{'x real time':>13}"
         f"{'solve_ivp [ms]':>16}{'ratio':>9}{'max|d eta| [um]':>17}"
     )
     for name in MODEL_NAMES:
@@ -106,13 +119,14 @@ def main() -> None:
 
         core()
         t_core = _best(core, 20)
+        t_cpu = _best_cpu(core, 20)
         res = predict(motion, c, name, ignore_errors=True)
         t_pred = _best(
             lambda name=name: predict(motion, c, name, ignore_errors=True), 5
         )
         if args.quick and name not in ("NL2", "P2", "multimode"):
             print(
-                f"{name:<13}{t_core * 1e3:>14.3f}{t_pred * 1e3:>14.3f}"
+                f"{name:<13}{t_core * 1e3:>14.3f}{t_cpu * 1e3:>10.3f}{t_pred * 1e3:>14.3f}"
                 f"{DURATION / t_core:>13.0f}{'-':>16}{'-':>9}{'-':>17}"
             )
             continue
@@ -127,8 +141,8 @@ def main() -> None:
         )
         note = "" if res.success else "  (rk4 diverged: singular at rest)"
         print(
-            f"{name:<13}{t_core * 1e3:>14.3f}{t_pred * 1e3:>14.3f}{DURATION / t_core:>13.0f}"
-            f"{t_ivp * 1e3:>16.1f}{t_ivp / t_core:>9.0f}{diff:>17.3f}{note}"
+            f"{name:<13}{t_core * 1e3:>14.3f}{t_cpu * 1e3:>10.3f}{t_pred * 1e3:>14.3f}"
+            f"{DURATION / t_core:>13.0f}{t_ivp * 1e3:>16.1f}{t_ivp / t_core:>9.0f}{diff:>17.3f}{note}"
         )
     # batch of 1000 motions (different phases) on one grid
     B = 1000
@@ -136,8 +150,10 @@ def main() -> None:
     for name in ("NL2", "L2", "P2", "NLtilt", "multimode"):
         predict_batch(motions[:8], c, name)
         t_b = _best(lambda n=name: predict_batch(motions, c, n), 2)
+        c_b = _best_cpu(lambda n=name: predict_batch(motions, c, n), 1)
         print(
-            f"batch of {B} motions, {name:<9}: {t_b:.3f} s ({B * DURATION / t_b:,.0f}x real time)"
+            f"batch of {B} motions, {name:<9}: {t_b:.3f} s wall, {c_b:.3f} s CPU "
+            f"({B * DURATION / t_b:,.0f}x real time)"
         )
 
 

@@ -7,6 +7,9 @@ written by PyAV) in a temporary folder, then, in this one process:
 2. ``measure_experiment`` on the folder (audio sync, marker poses, segmentation of every
    frame of both videos, plane fit).
 
+Wall time and process CPU time are both reported: on a shared machine the wall-time ratio
+swings with the other load, the CPU-time ratio measures the work added to decoding.
+
 Targets (issue 5): >= 100 frames/s end to end per stream, and end-to-end time
 <= 1.25 x the pure-decode time. Run: ``python benchmarks/vision.py [--duration 8]``.
 """
@@ -54,23 +57,26 @@ def main() -> None:
         mbps = size_mb * 8 / 2 / args.duration
         print(f"generated 2 x {args.duration:.0f} s 1920x1080@60 in {t_gen:.1f} s "
               f"({mbps:.0f} Mbit/s per stream)")
-        best_dec = best_e2e = float("inf")
+        best_dec = best_e2e = cpu_dec = cpu_e2e = float("inf")
         n = 0
         for _ in range(args.repeat):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             n = _decode_only(d / "left.mp4") + _decode_only(d / "right.mp4")
             best_dec = min(best_dec, time.perf_counter() - t0)
-            t0 = time.perf_counter()
+            cpu_dec = min(cpu_dec, time.process_time() - c0)
+            t0, c0 = time.perf_counter(), time.process_time()
             m = measure_experiment(d)
             best_e2e = min(best_e2e, time.perf_counter() - t0)
-        per_stream = n / 2
-        print(f"pure decode : {best_dec:6.2f} s  {per_stream / best_dec * 2:6.1f} frames/s "
-              f"({per_stream / best_dec:.1f} per stream, both streams in sequence)")
-        print(f"end to end  : {best_e2e:6.2f} s  {per_stream / best_e2e * 2:6.1f} frames/s "
-              f"({per_stream / best_e2e:.1f} per stream)")
-        print(f"ratio e2e/decode: {best_e2e / best_dec:.2f} (target <= 1.25); "
-              f"per-stream e2e rate target >= 100 frames/s (2 streams processed in turn: "
-              f"{n / best_e2e:.1f} frames/s in total)")
+            cpu_e2e = min(cpu_e2e, time.process_time() - c0)
+        print(f"frames: {n} ({n // 2} per stream); best of {args.repeat} runs")
+        print(f"pure decode : wall {best_dec:6.2f} s = {n / best_dec:6.1f} frames/s, "
+              f"CPU {cpu_dec:6.2f} s")
+        print(f"end to end  : wall {best_e2e:6.2f} s = {n / best_e2e:6.1f} frames/s, "
+              f"CPU {cpu_e2e:6.2f} s")
+        print(f"ratio e2e/decode: wall {best_e2e / best_dec:.2f}, CPU {cpu_e2e / cpu_dec:.2f} "
+              "(target <= 1.25)")
+        print(f"end-to-end rate {n / best_e2e:.1f} frames/s over both streams, which are "
+              "processed one after the other (target >= 100)")
         print(f"measured {m.t.size} samples, max eta {m.eta.max() * 1e3:.2f} mm")
 
 

@@ -29,7 +29,10 @@ start_services() {
     # the catkin package of this repository (roslaunch finds sloshlab_ros through it)
     local here
     here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-    export ROS_PACKAGE_PATH="$here/ros${ROS_PACKAGE_PATH:+:$ROS_PACKAGE_PATH}"
+    # (Debian keeps the ROS 1 packages in /usr/share, Noetic in /opt/ros/noetic/share)
+    local share="${ROS_PACKAGE_PATH:-}"
+    [ -z "$share" ] && [ -d /usr/share/roslaunch ] && share=/usr/share
+    export ROS_PACKAGE_PATH="$here/ros${share:+:$share}"
     # Cyclone DDS: loopback only, unicast discovery
     export CYCLONEDDS_URI="file://$here/ros/config/cyclonedds-loopback.xml"
     roscore -p "$port" >"$_sloshlab_ros_home/roscore.log" 2>&1 &

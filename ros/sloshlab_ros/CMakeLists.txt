@@ -15,6 +15,7 @@ catkin_install_python(PROGRAMS
   scripts/fjt_action_server
   scripts/joint_csv_player
   scripts/ee_action_client
+  scripts/sim_robot_node
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

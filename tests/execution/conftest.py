@@ -36,96 +36,11 @@ def q_start(robot):
 # --------------------------------------------------------------------------- ROS 1
 import os  # noqa: E402
 import shutil  # noqa: E402
-import signal  # noqa: E402
-import socket  # noqa: E402
-import subprocess  # noqa: E402
 import sys  # noqa: E402
-import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[2]
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def _master_answers(uri: str, timeout: float = 0.5) -> bool:
-    import xmlrpc.client
-
-    old = socket.getdefaulttimeout()
-    socket.setdefaulttimeout(timeout)
-    try:
-        xmlrpc.client.ServerProxy(uri).getPid("/probe")
-        return True
-    except OSError:
-        return False
-    finally:
-        socket.setdefaulttimeout(old)
-
-
-class RosCore:
-    """A roscore process on 127.0.0.1 (started by a test; stopped at teardown)."""
-
-    def __init__(self, port: int, home: Path) -> None:
-        self.port = port
-        self.uri = f"http://127.0.0.1:{port}"
-        home.mkdir(parents=True, exist_ok=True)
-        env = dict(os.environ, ROS_MASTER_URI=self.uri, ROS_IP="127.0.0.1",
-                   ROS_HOSTNAME="127.0.0.1", ROS_HOME=str(home), ROS_LOG_DIR=str(home / "log"))
-        self.proc = subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=subprocess.DEVNULL,
-                                     stderr=subprocess.DEVNULL, start_new_session=True)
-        end = time.monotonic() + 20
-        while not _master_answers(self.uri):
-            if time.monotonic() > end or self.proc.poll() is not None:
-                self.stop()
-                raise RuntimeError(f"roscore on port {port} did not start")
-            time.sleep(0.1)
-        # roslaunch puts rosmaster and rosout in process groups of their own: note them
-        self.children = self._children()
-
-    def _children(self) -> list[int]:
-        out = subprocess.run(["pgrep", "-P", str(self.proc.pid)], capture_output=True, text=True)
-        return [int(x) for x in out.stdout.split()]
-
-    def _kill_children(self) -> None:
-        for pid in self.children:
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-        end = time.monotonic() + 5
-        for pid in self.children:
-            while time.monotonic() < end:
-                try:
-                    os.kill(pid, 0)
-                except ProcessLookupError:
-                    break
-                time.sleep(0.02)
-
-    def kill(self) -> None:
-        """Crash the master: SIGKILL to roscore, rosmaster and rosout."""
-        self.children = sorted(set(self.children) | set(self._children()))
-        self._kill_children()
-        try:
-            os.killpg(self.proc.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
-        self.proc.wait(5)
-
-    def stop(self) -> None:
-        if self.proc.poll() is None:
-            self.children = sorted(set(self.children) | set(self._children()))
-            # roscore and its children (rosmaster, rosout) share a new session
-            os.killpg(self.proc.pid, signal.SIGINT)
-            try:
-                self.proc.wait(10)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.proc.pid, signal.SIGKILL)
-                self.proc.wait(5)
-        self._kill_children()  # children that outlive roscore
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # for _exec_support
+from _exec_support import REPO, Procs, RosCore, _free_port, _master_answers  # noqa: E402
 
 
 @pytest.fixture(scope="session")
@@ -153,51 +68,6 @@ def private_roscore(tmp_path):
     core = RosCore(_free_port(), tmp_path / "roshome")
     yield core
     core.stop()
-
-
-class Procs:
-    """Start sloshlab subprocesses and make sure none is left behind."""
-
-    def __init__(self, env: dict[str, str]) -> None:
-        self.env = env
-        self.procs: list[subprocess.Popen] = []
-
-    def start(self, *args: str, env: dict[str, str] | None = None) -> subprocess.Popen:
-        p = subprocess.Popen([sys.executable, "-m", "sloshlab", *args], env=env or self.env,
-                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                             start_new_session=True)
-        self.procs.append(p)
-        return p
-
-    def run(self, *args: str, timeout: float = 60, env: dict[str, str] | None = None):
-        p = self.start(*args, env=env)
-        try:
-            out, _ = p.communicate(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            self.stop(p)
-            raise
-        return p.returncode, out
-
-    @staticmethod
-    def stop(p: subprocess.Popen, sig: int = signal.SIGINT) -> str:
-        if p.poll() is None:
-            try:
-                os.killpg(p.pid, sig)
-            except ProcessLookupError:
-                pass
-            try:
-                p.wait(10)
-            except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
-                p.wait(5)
-        out = p.stdout.read() if p.stdout and not p.stdout.closed else ""
-        return out or ""
-
-    def close(self) -> None:
-        for p in self.procs:
-            self.stop(p)
-            if p.stdout:
-                p.stdout.close()
 
 
 @pytest.fixture

@@ -25,9 +25,12 @@ def test_fjt_accepts_and_starts_from_current_state(robot, q_start):
     traj = prep.trajectory
     np.testing.assert_array_equal(traj.q[0], q_start)
     assert traj.duration == pytest.approx(2.0)
-    # positions only: linear interpolation; at t = 0.5 s halfway to the first point
-    p_half = 0.5 * (q_start + 0.5 * (q_start + traj.q[-1]))
-    np.testing.assert_allclose(traj.q[250], p_half, rtol=0, atol=1e-12)
+    # positions only: a spline through the points that starts and ends at rest
+    np.testing.assert_allclose(traj.q[500], 0.5 * (q_start + traj.q[-1]), rtol=0, atol=1e-12)
+    v = np.diff(traj.q, axis=0) / traj.dt
+    assert np.abs(v[0]).max() < 1e-3 and np.abs(v[-1]).max() < 1e-3
+    a = np.diff(v, axis=0) / traj.dt
+    assert np.abs(np.diff(a, axis=0)).max() < 1e-2  # C2: no acceleration steps
     # Comau pos_joint_traj_controller defaults: trajectory 0.2, goal 0.1, goal_time 0.6 s
     assert (prep.path_tol == 0.2).all() and (prep.goal_tol == 0.1).all() and prep.goal_time == 0.6
 

@@ -14,7 +14,6 @@ import pytest
 from sloshlab.execution import dds
 from sloshlab.execution.core import JointState
 from sloshlab.execution.log import joint_state_msg, typestore
-from sloshlab.execution.streamer import DeadlineScheduler
 from sloshlab.trajectory.io import write_joint_csv
 
 pytestmark = pytest.mark.ros

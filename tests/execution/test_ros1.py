@@ -6,7 +6,6 @@ nodes, as they do in the lab.
 
 from __future__ import annotations
 
-import os
 import time
 
 import numpy as np

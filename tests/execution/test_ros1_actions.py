@@ -7,8 +7,7 @@ import time
 
 import numpy as np
 import pytest
-
-from conftest import REPO, Procs
+from _exec_support import REPO, Procs
 
 pytestmark = pytest.mark.ros
 

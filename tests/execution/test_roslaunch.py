@@ -12,8 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from conftest import REPO
+from _exec_support import REPO
 
 pytestmark = pytest.mark.ros
 
@@ -31,10 +30,18 @@ def _pids_with(text: str) -> list[int]:
     return pids
 
 
-def test_driver_side_launch_file(ros_master, ros_node, robot):
+def test_driver_side_launch_file(ros_master, ros_node, robot, tmp_path):
     assert shutil.which("roslaunch"), "roslaunch is missing (apt-get install python3-roslaunch)"
-    env = dict(os.environ, ROS_PACKAGE_PATH=str(REPO / "ros"), PYTHONPATH=str(REPO / "src"),
-               PATH=f"{Path(sys.executable).parent}:{os.environ['PATH']}", ROS_MASTER_URI=ros_master)
+    # the node scripts start with '#!/usr/bin/env python3': make that this interpreter
+    bindir = tmp_path / "bin"
+    bindir.mkdir()
+    # (a wrapper, not a symlink: a symlinked venv interpreter loses the venv)
+    wrapper = bindir / "python3"
+    wrapper.write_text(f'#!/bin/sh\nexec "{sys.executable}" "$@"\n')
+    wrapper.chmod(0o755)
+    pkg_path = [str(REPO / "ros")] + [p for p in ("/opt/ros/noetic/share", "/usr/share") if Path(p).is_dir()]
+    env = dict(os.environ, ROS_PACKAGE_PATH=":".join(pkg_path), PYTHONPATH=str(REPO / "src"),
+               PATH=f"{bindir}:{os.environ['PATH']}", ROS_MASTER_URI=ros_master)
     tag = f"/rl{os.getpid()}"
     cmd = ["roslaunch", "sloshlab_ros", "driver_side.launch", f"command_topic:={tag}/joint_command",
            f"state_topic:={tag}/joint_states", f"ee_action:={tag}/ee", f"fjt_action:={tag}/fjt",
@@ -49,8 +56,8 @@ def test_driver_side_launch_file(ros_master, ros_node, robot):
         try:
             st = states.wait_for_state(40)
         except Exception:
-            os.killpg(proc.pid, signal.SIGINT)
-            print(proc.communicate(timeout=30)[0])
+            if proc.poll() is not None:
+                print(proc.communicate(timeout=30)[0])
             raise
         q0 = st.ordered(robot.joint_names)
         q1 = q0 + np.array([0.05, 0, 0, 0, 0, 0.1])
@@ -69,7 +76,8 @@ def test_driver_side_launch_file(ros_master, ros_node, robot):
         np.testing.assert_allclose(states.latest().ordered(robot.joint_names), q1, rtol=0, atol=1e-3)
         states.close()
     finally:
-        os.killpg(proc.pid, signal.SIGINT)
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGINT)
         try:
             log, _ = proc.communicate(timeout=30)
         except subprocess.TimeoutExpired:

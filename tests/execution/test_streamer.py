@@ -9,7 +9,12 @@ import numpy as np
 import pytest
 
 from sloshlab.errors import ExecutionError
-from sloshlab.execution.core import JointState, MemorySink, MemorySource, validate_trajectory
+from sloshlab.execution.core import (
+    JointState,
+    MemorySink,
+    MemorySource,
+    validate_trajectory,
+)
 from sloshlab.execution.streamer import (
     DeadlineScheduler,
     LatenessStats,

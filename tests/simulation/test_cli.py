@@ -162,3 +162,18 @@ let n = 0; global.requestAnimationFrame = f => { if (n++ < 20) { now += 50; f(no
     assert res["bad"] == []
     # 21 frames drawn, each with the grid lines, cylinders (strokes) and box faces (fills)
     assert res["calls"]["stroke"] > 21 * 40 and res["calls"]["fill"] > 21 * 10
+
+
+@pytest.mark.sim
+def test_simulate_robot_unwrap_removes_the_2pi_jump(tmp_path, capsys):
+    # Joint 6 turning through +pi, stored wrapped to (-pi, pi] as the lab's 2024 files are:
+    # followed literally, the wrist must spin a full turn in 2 ms (the tracking error shows
+    # it); with --unwrap the same file is the smooth motion it was meant to be.
+    robot = get_robot("smartsix")
+    t = np.arange(0.0, 0.6, 0.002)
+    q = np.tile(robot.start_configurations["lemniscate"], (len(t), 1))  # q6 = 3.14
+    q[:, 5] = np.angle(np.exp(1j * (3.0 + 0.2 * (1 - np.cos(np.pi * t / t[-1])))))  # rest to rest
+    path = write_joint_csv(tmp_path / "wrapped.csv", t, q)
+    assert main(["simulate-robot", str(path), "--max-error", "1"]) == 3
+    assert "FAILED: max joint error" in capsys.readouterr().out
+    assert main(["simulate-robot", str(path), "--max-error", "0.1", "--unwrap"]) == 0

@@ -12,7 +12,6 @@ import math
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
-from tests._tolerances import ATOL_ANG, ATOL_POS
 
 from sloshlab.errors import ConfigError
 from sloshlab.robots import ROBOT_NAMES, Tool, get_robot
@@ -23,6 +22,7 @@ from sloshlab.simulation import (
     build_description,
 )
 from sloshlab.simulation.description import rpy_from_matrix
+from tests._tolerances import ATOL_ANG, ATOL_POS
 
 yourdfpy = pytest.importorskip("yourdfpy")  # dev group; always installed in CI
 
@@ -47,12 +47,35 @@ def test_urdf_fk_equals_robot_fk(name, tmp_path, rng):
     robot = get_robot(name)
     tool = Tool.from_offset((0.0, 0.0, 0.08))
     urdf = _load_urdf(build_description(robot).to_urdf(), tmp_path)
+    assert urdf.validate()
     for q in _random_q(robot, rng, 100):
         urdf.update_cfg(dict(zip(robot.joint_names, q, strict=True)))
         flange = urdf.get_transform("flange", "base_link")
         tcp = urdf.get_transform("tcp", "base_link")
         np.testing.assert_allclose(flange, robot.fk(q), rtol=0, atol=ATOL_POS)
         np.testing.assert_allclose(tcp, robot.fk(q, tool=tool), rtol=0, atol=ATOL_POS)
+
+
+@pytest.mark.sim
+@pytest.mark.parametrize("name", ROBOT_NAMES)
+def test_mujoco_loads_the_urdf_with_the_same_kinematics(name, rng):
+    # MuJoCo's own URDF importer (independent of our MJCF writer) reads the file cleanly
+    # and its link_6 frame (fixed links are fused into it) follows robot.fk.
+    from sloshlab.simulation._mj import mujoco
+
+    mj = mujoco()
+    robot = get_robot(name)
+    desc = build_description(robot)
+    m = mj.MjModel.from_xml_string(desc.to_urdf())
+    d = mj.MjData(m)
+    link6 = m.body("link_6").id
+    flange_in_link6 = np.linalg.inv(desc.link_poses(np.zeros(6))["link_6"]) @ robot.fk(np.zeros(6))
+    for q in _random_q(robot, rng, 20):
+        d.qpos[:] = q
+        mj.mj_kinematics(m, d)
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = d.xmat[link6].reshape(3, 3), d.xpos[link6]
+        np.testing.assert_allclose(T @ flange_in_link6, robot.fk(q), rtol=0, atol=ATOL_POS)
 
 
 @pytest.mark.parametrize("name", ROBOT_NAMES)
@@ -97,7 +120,7 @@ def test_xacro_takes_the_tool_as_argument(tmp_path, rng):
         np.testing.assert_allclose(urdf.get_transform("tcp", "base_link"), robot.fk(q, tool=tool),
                                    rtol=0, atol=ATOL_POS)
     # The support column follows the tool: it spans the flange plate to the tray.
-    column = next(v for v in urdf.link_map["support"].visuals if v.name == "column")
+    column = next(v for v in urdf.link_map["support"].visuals if v.name == "support_column")
     assert column.geometry.cylinder.length == pytest.approx(0.106 - DEFAULT_SUPPORT.tray_thickness)
     # Defaults reproduce the plain URDF; with_support:=false drops the support links.
     plain = xacro.process_file(str(path), mappings={"with_support": "false"})

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from tests._tolerances import ATOL_POS
 
 from sloshlab.errors import ConfigError, LimitError, ShapeError, SimulationError
 from sloshlab.robots import ROBOT_NAMES, Tool, get_robot
 from sloshlab.simulation import RobotSimulator, simulate_joint_trajectory
 from sloshlab.trajectory.io import read_joint_csv
+from tests._tolerances import ATOL_POS
 
 pytestmark = pytest.mark.sim
 
@@ -68,6 +68,18 @@ def test_support_hitting_the_forearm_is_reported():
         sim.set_joints([0.0, 0.0, -np.pi / 2, 0.0, 2.2, 0.0])
         pairs = {frozenset((c.geom1.split("/")[0], c.geom2.split("/")[0])) for c in sim.contacts()}
     assert frozenset(("link_4", "support")) in pairs
+
+
+def test_arm_self_collision_and_floor_are_reported():
+    # Upper arm 150 deg forward, elbow folded to -168 deg: the forearm dives into the floor
+    # and the wrist comes back into the turret. Only the pairs overlapping at q = 0 (the
+    # turret on the pedestal, the wrist primitives) are excluded, so these are reported.
+    with RobotSimulator("smartsix") as sim:
+        assert sim.excluded_pairs == [("base_link", "link_1"), ("link_4", "link_6")]
+        sim.set_joints([0.0, 2.6, -2.94, 0.0, 0.0, 0.0])
+        pairs = {frozenset((c.geom1.split("/")[0], c.geom2.split("/")[0])) for c in sim.contacts()}
+    assert frozenset(("link_1", "link_5")) in pairs
+    assert frozenset(("floor", "link_3")) in pairs
 
 
 def test_actuated_tracking_on_chapter4_trajectories(matrix_dir):
@@ -168,9 +180,10 @@ def test_bad_inputs():
         sim.set_joints(np.zeros(6))
 
 
-def test_divergence_raises_simulation_error():
+def test_divergence_raises_simulation_error(tmp_path, monkeypatch):
     # An absurd servo bandwidth (5 kHz) at 2 ms steps is numerically unstable: MuJoCo's
     # bad-acceleration check must surface as a SimulationError, not as silent NaN.
+    monkeypatch.chdir(tmp_path)  # MuJoCo appends its warning to ./MUJOCO_LOG.TXT
     robot = get_robot("smartsix")
     q0 = robot.start_configurations["rotdec"]
     with RobotSimulator(robot, bandwidth=2 * np.pi * 5000, feedforward="none") as sim:
@@ -178,6 +191,7 @@ def test_divergence_raises_simulation_error():
         with pytest.raises(SimulationError, match="diverged"):
             for _ in range(2000):
                 sim.step(q0 + 0.2)
+    assert "unstable" in (tmp_path / "MUJOCO_LOG.TXT").read_text()
 
 
 def test_racer5_actuated_follows_a_fast_move():

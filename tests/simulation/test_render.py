@@ -122,7 +122,7 @@ def test_mujoco_gl_defaults_to_egl():
     assert gl == "egl" and shape == "36, 64, 3" and int(peak) > 0
 
 
-def test_simulation_run_keeps_frames_at_the_requested_rate():
+def test_simulation_run_keeps_frames_at_the_requested_rate(tmp_path):
     from sloshlab.simulation import simulate_joint_trajectory
 
     robot = get_robot("smartsix")
@@ -130,7 +130,7 @@ def test_simulation_run_keeps_frames_at_the_requested_rate():
     q = robot.start_configurations["lemniscate"] + np.outer(t, [0.2, 0.0, 0.0, 0.0, 0.0, 1.0])
     for mode, contacts in (("actuated", True), ("kinematic", False)):
         run = simulate_joint_trajectory(robot, t, q, mode=mode, check_contacts=contacts, render=True,
-                                        fps=10.0, width=160, height=90)
+                                        fps=10.0, width=160, height=90, video=tmp_path / f"{mode}.mp4")
         assert set(run.frames) == {"camera_left", "camera_right"}
         assert run.frames["camera_left"].shape == (5, 90, 160, 3)
         np.testing.assert_allclose(run.frame_t, [0.0, 0.1, 0.2, 0.3, 0.4], rtol=0, atol=1e-9)
@@ -138,3 +138,9 @@ def test_simulation_run_keeps_frames_at_the_requested_rate():
         for frames in run.frames.values():
             sizes = [_liquid_mask(f).sum() for f in frames]
             assert min(sizes) > 0.1 * 160 * 90 and max(sizes) - min(sizes) < 0.02 * 160 * 90, (mode, sizes)
+        av = pytest.importorskip("av")  # the vision extra, always installed in CI
+        with av.open(str(tmp_path / f"{mode}.mp4")) as container:
+            decoded = [f.to_ndarray(format="rgb24") for f in container.decode(video=0)]
+        assert len(decoded) == 5 and decoded[0].shape == (90, 320, 3)
+        # H.264 is lossy; the left half is still the left camera's frame
+        assert np.abs(decoded[2][:, :160].astype(int) - run.frames["camera_left"][2]).mean() < 8

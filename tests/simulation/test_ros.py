@@ -106,3 +106,28 @@ def test_streamed_trajectory_moves_the_simulated_robot(sim_node, tmp_path):
         time.sleep(0.05)
     np.testing.assert_allclose(sub.latest().ordered(robot.joint_names), q0, rtol=0, atol=1e-4)
     sub.close()
+
+
+def test_driver_jump_alarm_latches_a_fault():
+    # No transport needed: the checks run where the subscribers hand over commands.
+    from sloshlab.simulation.ros import SimulatedRobotNode
+
+    robot = get_robot("smartsix")
+    q0 = robot.start_configurations["matrix2024"]
+    node = SimulatedRobotNode(robot, backend="ros1", q0=q0)
+    t = 100.0
+    assert node.command(q0 + 0.002, t, driver=True)  # 2 mrad in 2 ms: 1 rad/s, allowed
+    assert node.command(q0 + 0.004, t + 0.002, driver=True)
+    # joint 6 by 2 pi in one cycle (a wrapped file): far beyond 550 deg/s
+    jump = q0 + 0.004
+    jump[5] -= 2 * np.pi
+    assert not node.command(jump, t + 0.004, driver=True)
+    assert node.fault.startswith("jump alarm: joint 6")
+    assert not node.command(q0 + 0.006, t + 0.006, driver=True)  # latched
+    bad = q0.copy()
+    bad[2] = 0.5  # outside the Smart SiX axis-3 range [-170, 0] deg
+    node.reset_fault()
+    assert not node.command(bad, t + 0.008)
+    assert node.command(q0, t + 0.010)  # the controller topic only checks the limits
+    assert node.rejected == 3 and node.commands_received == 3
+    node.stop()

@@ -17,11 +17,25 @@ def _read(path: Path) -> tuple[list[str], np.ndarray]:
     return header, np.loadtxt(path, delimiter=",", skiprows=1)
 
 
-def test_predict_one_model(matrix_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_predict_one_model(
+    matrix_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     src = matrix_dir / "motions/validation_2024/ee/TRD_2D_0.3m_2.2s_270deg.csv"
     out = tmp_path / "eta.csv"
-    rc = main(["predict", "--model", "NL1", "--radius", "0.049", "--fill", "0.08",
-               str(src), "-o", str(out)])
+    rc = main(
+        [
+            "predict",
+            "--model",
+            "NL1",
+            "--radius",
+            "0.049",
+            "--fill",
+            "0.08",
+            str(src),
+            "-o",
+            str(out),
+        ]
+    )
     assert rc == 0
     header, data = _read(out)
     assert header[:3] == ["t", "eta", "direction_rad"]
@@ -32,24 +46,52 @@ def test_predict_one_model(matrix_dir: Path, tmp_path: Path, capsys: pytest.Capt
     assert "peak eta" in capsys.readouterr().out
 
 
-def test_predict_all_with_plot(matrix_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_predict_all_with_plot(
+    matrix_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.setenv("MPLBACKEND", "Agg")
     src = matrix_dir / "motions/validation_2024/ee/TRD_2D_0.3m_2.6s_270deg.csv"
     out = tmp_path / "all.csv"
     png = tmp_path / "eta.png"
-    rc = main(["predict", "--model", "all", "--q0", "0,-0.1,-1.9,0,-1.8,3.14", "--extend",
-               "1", str(src), "-o", str(out), "--plot", str(png)])
+    rc = main(
+        [
+            "predict",
+            "--model",
+            "all",
+            "--q0",
+            "0,-0.1,-1.9,0,-1.8,3.14",
+            "--extend",
+            "1",
+            str(src),
+            "-o",
+            str(out),
+            "--plot",
+            str(png),
+        ]
+    )
     assert rc == 0
     header, data = _read(out)
-    for name in ("P1", "P2", "L1", "L2", "NL1", "NL2", "Ltilt", "NLtilt", "Ptilt",
-                 "multimode"):
+    for name in (
+        "P1",
+        "P2",
+        "L1",
+        "L2",
+        "NL1",
+        "NL2",
+        "Ltilt",
+        "NLtilt",
+        "Ptilt",
+        "multimode",
+    ):
         assert f"eta_{name}" in header
     assert png.stat().st_size > 1000
     assert png.read_bytes()[:4] == b"\x89PNG"
     assert data.shape[1] == len(header)
 
 
-def test_predict_errors(matrix_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_predict_errors(
+    matrix_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     src = matrix_dir / "motions/validation_2024/ee/TRD_2D_0.3m_2.6s_270deg.csv"
     rc = main(["predict", "--q0", "0,1,2", str(src), "-o", str(tmp_path / "x.csv")])
     assert rc == 1

@@ -13,10 +13,50 @@ from sloshlab.sloshing import Container, bessel_roots
 # Reference §2.3 (water, g = 9.80665): (R, h) -> omega1, l1, m_F, m1, k1, zeta1, gamma_L,
 # gamma_NL, 2R/(xi^2-1)
 TABLE = {
-    (0.049, 0.078): (19.141, 0.02677, 0.5873, 0.1667, 61.09, 0.00516, 1.808, 1.532, 0.04100),
-    (0.049, 0.080): (19.149, 0.02674, 0.6024, 0.1669, 61.19, 0.00514, 1.809, 1.533, 0.04100),
-    (0.050, 0.080): (18.951, 0.02731, 0.6272, 0.1772, 63.63, 0.00508, 1.808, 1.532, 0.04184),
-    (0.035, 0.080): (22.708, 0.01902, 0.3073, 0.0611, 31.50, 0.00649, 1.817, 1.540, 0.02929),
+    (0.049, 0.078): (
+        19.141,
+        0.02677,
+        0.5873,
+        0.1667,
+        61.09,
+        0.00516,
+        1.808,
+        1.532,
+        0.04100,
+    ),
+    (0.049, 0.080): (
+        19.149,
+        0.02674,
+        0.6024,
+        0.1669,
+        61.19,
+        0.00514,
+        1.809,
+        1.533,
+        0.04100,
+    ),
+    (0.050, 0.080): (
+        18.951,
+        0.02731,
+        0.6272,
+        0.1772,
+        63.63,
+        0.00508,
+        1.808,
+        1.532,
+        0.04184,
+    ),
+    (0.035, 0.080): (
+        22.708,
+        0.01902,
+        0.3073,
+        0.0611,
+        31.50,
+        0.00649,
+        1.817,
+        1.540,
+        0.02929,
+    ),
 }
 
 
@@ -25,8 +65,17 @@ def test_mode1_matches_reference_table(R: float, h: float) -> None:
     c = Container(R, h)
     m = c.mode(1)
     ref = TABLE[(R, h)]
-    got = (m.omega, m.length, c.liquid_mass, m.mass, m.stiffness, m.zeta, m.gamma_l,
-           m.gamma_nl, m.k_pend)
+    got = (
+        m.omega,
+        m.length,
+        c.liquid_mass,
+        m.mass,
+        m.stiffness,
+        m.zeta,
+        m.gamma_l,
+        m.gamma_nl,
+        m.k_pend,
+    )
     # the table is printed with 4-5 significant digits
     np.testing.assert_allclose(got, ref, rtol=2e-3, atol=0)
 
@@ -34,17 +83,25 @@ def test_mode1_matches_reference_table(R: float, h: float) -> None:
 def test_higher_modes_match_reference_table() -> None:
     c = Container(0.049, 0.080)
     np.testing.assert_allclose(
-        [c.mode(2).omega, c.mode(2).mass / c.liquid_mass, c.mode(2).gamma_nl,
-         c.mode(3).omega, c.mode(3).gamma_nl],
-        [32.665, 0.0084, 0.389, 41.333, 0.238], rtol=3e-3)
+        [
+            c.mode(2).omega,
+            c.mode(2).mass / c.liquid_mass,
+            c.mode(2).gamma_nl,
+            c.mode(3).omega,
+            c.mode(3).gamma_nl,
+        ],
+        [32.665, 0.0084, 0.389, 41.333, 0.238],
+        rtol=3e-3,
+    )
 
 
 def test_bessel_roots_are_roots_of_j1_prime() -> None:
     from scipy.special import jvp
 
     xi = bessel_roots(5)
-    np.testing.assert_allclose(xi, [1.841184, 5.331443, 8.536316, 11.706005, 14.863589],
-                               atol=1e-6)
+    np.testing.assert_allclose(
+        xi, [1.841184, 5.331443, 8.536316, 11.706005, 14.863589], atol=1e-6
+    )
     np.testing.assert_allclose(jvp(1, xi), 0.0, atol=1e-12)
 
 
@@ -53,7 +110,9 @@ def test_gamma_nl_is_linear_potential_theory() -> None:
     c = Container(0.049, 0.08)
     for m in c.modes:
         xi = m.xi
-        assert m.gamma_nl == pytest.approx(2 * xi * math.tanh(xi * 0.08 / 0.049) / (xi**2 - 1))
+        assert m.gamma_nl == pytest.approx(
+            2 * xi * math.tanh(xi * 0.08 / 0.049) / (xi**2 - 1)
+        )
         assert m.gamma_l / m.gamma_nl == pytest.approx(4 / xi**2)
         assert m.length == pytest.approx(0.049 / xi / math.tanh(xi * 0.08 / 0.049))
 
@@ -81,10 +140,21 @@ def test_damping_variants_and_overrides() -> None:
 
 @pytest.mark.parametrize(
     "kwargs",
-    [{"radius": 0.0}, {"radius": -0.01}, {"fill_height": 0.0}, {"fill_height": -1.0},
-     {"radius": float("nan")}, {"rho": 0.0}, {"n_modes": 0}, {"zeta": 1.5},
-     {"omega": -1.0}, {"damping": "magic"}, {"mass_height": "middle"}, {"alpha": -1.0},
-     {"w": 0.5}],
+    [
+        {"radius": 0.0},
+        {"radius": -0.01},
+        {"fill_height": 0.0},
+        {"fill_height": -1.0},
+        {"radius": float("nan")},
+        {"rho": 0.0},
+        {"n_modes": 0},
+        {"zeta": 1.5},
+        {"omega": -1.0},
+        {"damping": "magic"},
+        {"mass_height": "middle"},
+        {"alpha": -1.0},
+        {"w": 0.5},
+    ],
 )
 def test_unphysical_parameters_raise(kwargs: dict[str, object]) -> None:
     with pytest.raises(ConfigError, match="Container"):
@@ -94,3 +164,16 @@ def test_unphysical_parameters_raise(kwargs: dict[str, object]) -> None:
 def test_mode_index_checked() -> None:
     with pytest.raises(ConfigError, match="mode index"):
         Container(n_modes=2).mode(3)
+
+
+def test_hinge_variants_match_reference_numbers() -> None:
+    # reference §2.2 (R 49 mm, h 80 mm): L_n = -0.26 mm (nModeParameters), -5.3 mm (S7)
+    h = 0.08
+    assert Container(hinge="nmode").mode(1).pivot_height - h == pytest.approx(
+        0.00026072, abs=1e-7
+    )
+    assert Container(hinge="s7").mode(1).pivot_height - h == pytest.approx(
+        0.0052812, abs=1e-6
+    )
+    with pytest.raises(ConfigError, match="hinge"):
+        Container(hinge="top")  # type: ignore[arg-type]

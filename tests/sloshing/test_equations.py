@@ -24,16 +24,27 @@ WEXP = 2.0
 
 
 def _O(t: float) -> np.ndarray:
-    return np.array([0.3 * np.sin(1.3 * t), 0.2 * np.cos(0.7 * t), 0.1 * np.sin(2.0 * t)])
+    return np.array(
+        [0.3 * np.sin(1.3 * t), 0.2 * np.cos(0.7 * t), 0.1 * np.sin(2.0 * t)]
+    )
 
 
 def _Odd(t: float) -> np.ndarray:
-    return np.array([-0.3 * 1.69 * np.sin(1.3 * t), -0.2 * 0.49 * np.cos(0.7 * t),
-                     -0.1 * 4.0 * np.sin(2.0 * t)])
+    return np.array(
+        [
+            -0.3 * 1.69 * np.sin(1.3 * t),
+            -0.2 * 0.49 * np.cos(0.7 * t),
+            -0.1 * 4.0 * np.sin(2.0 * t),
+        ]
+    )
 
 
 def _yaw(t: float) -> tuple[float, float, float]:
-    return 0.8 * np.sin(1.1 * t) + 0.3 * t, 0.88 * np.cos(1.1 * t) + 0.3, -0.968 * np.sin(1.1 * t)
+    return (
+        0.8 * np.sin(1.1 * t) + 0.3 * t,
+        0.88 * np.cos(1.1 * t) + 0.3,
+        -0.968 * np.sin(1.1 * t),
+    )
 
 
 def _tilt(t: float) -> tuple[float, float, float]:
@@ -42,8 +53,9 @@ def _tilt(t: float) -> tuple[float, float, float]:
 
 def _inputs(t: float) -> np.ndarray:
     th, ps = _yaw(t)[0], _tilt(t)[0]
-    return np.array([*_Odd(t), *_yaw(t), *_tilt(t), np.cos(th), np.sin(th), np.cos(ps),
-                     np.sin(ps)])
+    return np.array(
+        [*_Odd(t), *_yaw(t), *_tilt(t), np.cos(th), np.sin(th), np.cos(ps), np.sin(ps)]
+    )
 
 
 def _eom(pos, rel, V, q: np.ndarray, qd: np.ndarray, t: float) -> np.ndarray:
@@ -87,7 +99,9 @@ STATES = [
 
 @pytest.mark.parametrize(("q", "qd"), STATES)
 @pytest.mark.parametrize("t", [0.3, 1.7])
-def test_smd_schoenflies_nonlinear_with_yaw(q: np.ndarray, qd: np.ndarray, t: float) -> None:
+def test_smd_schoenflies_nonlinear_with_yaw(
+    q: np.ndarray, qd: np.ndarray, t: float
+) -> None:
     def pos(qq: np.ndarray, tt: float) -> np.ndarray:
         r2 = qq @ qq
         return _O(tt) + rot_z(_yaw(tt)[0]) @ np.array([qq[0], qq[1], r2 / (2 * L)])
@@ -165,8 +179,9 @@ def test_pendulum_yx_tilting(q: np.ndarray, qd: np.ndarray, t: float) -> None:
 @pytest.mark.parametrize(("th", "thd"), [(0.2, 0.7), (-0.5, -1.2), (0.9, 0.1)])
 @pytest.mark.parametrize("t", [0.3, 1.7])
 @pytest.mark.parametrize(("d", "dx"), [(0.0, 0.0), (0.0585, 0.0), (0.0585, 0.012)])
-def test_planar_tilting_pendulum_eq_2_6(th: float, thd: float, t: float, d: float,
-                                        dx: float) -> None:
+def test_planar_tilting_pendulum_eq_2_6(
+    th: float, thd: float, t: float, d: float, dx: float
+) -> None:
     # the container axis is R_y(psi) z; the pivot sits at d along it and dx along the
     # container x axis; theta is the rod angle relative to the container axis.
     def rel(qq: np.ndarray) -> np.ndarray:
@@ -192,8 +207,13 @@ def test_planar_tilting_pendulum_eq_2_6(th: float, thd: float, t: float, d: floa
     np.testing.assert_allclose(got[1:], ref, rtol=1e-5, atol=1e-5)
 
 
-@pytest.mark.parametrize(("q", "qd"), [(np.array([0.3, 0.4]), np.array([0.5, -0.7])),
-                                       (np.array([-0.6, 2.0]), np.array([-1.0, 0.2]))])
+@pytest.mark.parametrize(
+    ("q", "qd"),
+    [
+        (np.array([0.3, 0.4]), np.array([0.5, -0.7])),
+        (np.array([-0.6, 2.0]), np.array([-1.0, 0.2])),
+    ],
+)
 def test_pendulum_zy_first_parametrisation(q: np.ndarray, qd: np.ndarray) -> None:
     def rel(qq: np.ndarray) -> np.ndarray:
         return rot_z(qq[1]) @ rot_y(-qq[0]) @ np.array([0.0, 0.0, -L])

@@ -20,8 +20,13 @@ def _path(t: np.ndarray):
     x = 0.3 * np.sin(1.3 * t)
     y = 0.2 * np.cos(0.7 * t)
     z = 0.1 * np.sin(2.0 * t)
-    acc = np.column_stack([-0.3 * 1.69 * np.sin(1.3 * t), -0.2 * 0.49 * np.cos(0.7 * t),
-                           -0.4 * np.sin(2.0 * t)])
+    acc = np.column_stack(
+        [
+            -0.3 * 1.69 * np.sin(1.3 * t),
+            -0.2 * 0.49 * np.cos(0.7 * t),
+            -0.4 * np.sin(2.0 * t),
+        ]
+    )
     return np.column_stack([x, y, z]), acc
 
 
@@ -58,7 +63,9 @@ def test_tilt_about_world_x_and_bottom_offset() -> None:
 
 def test_lab_file_in_world_frame(matrix_dir: Path) -> None:
     # the file name gives the total yaw (900 deg for LE) and the start pose is upright
-    m = motion_from_ee_csv(matrix_dir / "motions/validation_2024/ee/LE_2D_0m_5s_900deg.csv")
+    m = motion_from_ee_csv(
+        matrix_dir / "motions/validation_2024/ee/LE_2D_0m_5s_900deg.csv"
+    )
     assert m.t[0] == 0.0 and m.dt == pytest.approx(0.002)
     assert math.degrees(m.yaw[-1]) == pytest.approx(900.0, abs=1e-6)
     assert np.abs(m.tilt).max() < 1e-3  # flange z up at q0 (FK), 2D motion
@@ -66,7 +73,9 @@ def test_lab_file_in_world_frame(matrix_dir: Path) -> None:
     assert np.abs(m.acc[:450]).max() < 1e-7
     # 2D: no vertical acceleration; peak planar acceleration of the lemniscate
     assert np.abs(m.acc[:, 2]).max() < 1e-6
-    mt = motion_from_ee_csv(matrix_dir / "motions/validation_2024/ee/TRD_3D_0.3m_2.8s_270deg.csv")
+    mt = motion_from_ee_csv(
+        matrix_dir / "motions/validation_2024/ee/TRD_3D_0.3m_2.8s_270deg.csv"
+    )
     assert math.degrees(mt.yaw[-1]) == pytest.approx(270.0, abs=1e-6)
 
 

@@ -53,16 +53,33 @@ def test_quasi_static_tilt_gives_R_tan_psi(model: str) -> None:
     t = np.arange(0.0, 12.0, DT)
     psi0 = math.radians(25.0)
     f, fd, fdd = _smooth_step(t, 0.0, 6.0)
-    motion = motion_from_arrays(t, np.zeros((t.size, 3)), tilt=psi0 * f, tilt_rate=psi0 * fd,
-                                tilt_acc=psi0 * fdd)
+    motion = motion_from_arrays(
+        t,
+        np.zeros((t.size, 3)),
+        tilt=psi0 * f,
+        tilt_rate=psi0 * fd,
+        tilt_acc=psi0 * fdd,
+    )
     c = Container(n_modes=40, zeta=0.05)
-    res = predict(motion, c, model, n_modes=40) if model == "multimode" else predict(
-        motion, c, model)
+    res = (
+        predict(motion, c, model, n_modes=40)
+        if model == "multimode"
+        else predict(motion, c, model)
+    )
     assert res.eta[-1] == pytest.approx(c.radius * math.tan(psi0), rel=0.01)
 
 
-@pytest.mark.parametrize(("nl", "lin"), [("NL2", "L2"), ("NLtilt", "Ltilt"), ("PNL", "PL"),
-                                         ("P2", None), ("Ptilt", None), ("NLk", "Lk")])
+@pytest.mark.parametrize(
+    ("nl", "lin"),
+    [
+        ("NL2", "L2"),
+        ("NLtilt", "Ltilt"),
+        ("PNL", "PL"),
+        ("P2", None),
+        ("Ptilt", None),
+        ("NLk", "Lk"),
+    ],
+)
 def test_small_amplitude_nonlinear_tends_to_linear(nl: str, lin: str | None) -> None:
     t = np.arange(0.0, 4.0, DT)
     f, fd, fdd = _smooth_step(t, 0.5, 1.5)
@@ -71,16 +88,25 @@ def test_small_amplitude_nonlinear_tends_to_linear(nl: str, lin: str | None) -> 
     acc[:, 0] = eps * fdd * 0.3
     acc[:, 1] = -eps * fdd * 0.2
     acc[:, 2] = eps * fdd * 0.1
-    motion = motion_from_arrays(t, acc, yaw=eps * f, yaw_rate=eps * fd, yaw_acc=eps * fdd,
-                                tilt=eps * f, tilt_rate=eps * fd, tilt_acc=eps * fdd)
+    motion = motion_from_arrays(
+        t,
+        acc,
+        yaw=eps * f,
+        yaw_rate=eps * fd,
+        yaw_acc=eps * fdd,
+        tilt=eps * f,
+        tilt_rate=eps * fd,
+        tilt_acc=eps * fdd,
+    )
     c = Container()
     r_nl = predict(motion, c, nl)
     r_l = predict(motion, c, lin) if lin else predict(motion, c, nl, linear=True)
     scale = np.abs(r_l.states[:, :2]).max()
     assert scale > 0
     # differences are second order in the amplitude: relative size ~ eps
-    np.testing.assert_allclose(r_nl.states[:, :2], r_l.states[:, :2], rtol=0,
-                               atol=1e-3 * scale)
+    np.testing.assert_allclose(
+        r_nl.states[:, :2], r_l.states[:, :2], rtol=0, atol=1e-3 * scale
+    )
 
 
 @pytest.mark.parametrize("model", ["L2", "NL2", "PL", "PYX", "multimode", "Ltilt"])
@@ -91,7 +117,9 @@ def test_free_decay_rate_is_zeta_omega(model: str) -> None:
     n = {"L2": 6, "NL2": 6, "PL": 2, "PYX": 6, "multimode": 12, "Ltilt": 4}[model]
     x0 = np.zeros(n)
     x0[0] = 0.004 if model in ("L2", "NL2", "multimode", "Ltilt") else 0.1
-    res = predict(motion, c, model, x0=x0, **({"n_modes": 3} if model == "multimode" else {}))
+    res = predict(
+        motion, c, model, x0=x0, **({"n_modes": 3} if model == "multimode" else {})
+    )
     sig = res.states[:, 0]
     # local maxima of the free oscillation
     k = np.flatnonzero((sig[1:-1] > sig[:-2]) & (sig[1:-1] >= sig[2:])) + 1
@@ -99,7 +127,9 @@ def test_free_decay_rate_is_zeta_omega(model: str) -> None:
     m = c.mode(1)
     assert -slope == pytest.approx(m.zeta * m.omega, rel=0.02)
     period = np.diff(t[k]).mean()
-    assert 2 * math.pi / period == pytest.approx(m.omega * math.sqrt(1 - m.zeta**2), rel=0.01)
+    assert 2 * math.pi / period == pytest.approx(
+        m.omega * math.sqrt(1 - m.zeta**2), rel=0.01
+    )
 
 
 def test_mode1_identity_multimode_vs_smd_gamma_nl() -> None:
@@ -125,13 +155,17 @@ def test_harmonic_steady_state_matches_modal_formula() -> None:
     e = 10 * s**3 - 15 * s**4 + 6 * s**5
     ed = (30 * s**2 - 60 * s**3 + 30 * s**4) / T
     edd = (60 * s - 180 * s**2 + 120 * s**3) / T**2
-    acc_x = X * (edd * np.cos(Wf * t) - 2 * ed * Wf * np.sin(Wf * t) - e * Wf**2 * np.cos(Wf * t))
+    acc_x = X * (
+        edd * np.cos(Wf * t) - 2 * ed * Wf * np.sin(Wf * t) - e * Wf**2 * np.cos(Wf * t)
+    )
     acc = np.column_stack([acc_x, np.zeros_like(t), np.zeros_like(t)])
     c = Container(n_modes=6, zeta=0.05)
     res = predict(motion_from_arrays(t, acc), c, "multimode", n_modes=6)
     amp = 0j
     for m in c.modes:
-        amp += m.gamma_nl * Wf**2 * X / (m.omega**2 - Wf**2 + 2j * m.zeta * m.omega * Wf)
+        amp += (
+            m.gamma_nl * Wf**2 * X / (m.omega**2 - Wf**2 + 2j * m.zeta * m.omega * Wf)
+        )
     steady = res.eta[t > 10.0].max()
     assert steady == pytest.approx(abs(amp), rel=2e-3)
 
@@ -144,10 +178,16 @@ def test_p1_between_no_yaw_and_full_yaw() -> None:
     th = 2 * math.pi * f
     x = 0.2 * np.sin(th)
     y = 0.2 * np.cos(th) - 0.2
-    acc = np.column_stack([np.gradient(np.gradient(x, DT), DT),
-                           np.gradient(np.gradient(y, DT), DT), np.zeros_like(t)])
-    motion = motion_from_arrays(t, acc, yaw=th, yaw_rate=2 * math.pi * fd,
-                                yaw_acc=2 * math.pi * fdd)
+    acc = np.column_stack(
+        [
+            np.gradient(np.gradient(x, DT), DT),
+            np.gradient(np.gradient(y, DT), DT),
+            np.zeros_like(t),
+        ]
+    )
+    motion = motion_from_arrays(
+        t, acc, yaw=th, yaw_rate=2 * math.pi * fd, yaw_acc=2 * math.pi * fdd
+    )
     c_slow = Container(drag=Container().drag_viscous)
     p1_slow = predict(motion, c_slow, "P1")
     pyx = predict(motion, c_slow, "PYX")
@@ -162,8 +202,9 @@ def test_p1_between_no_yaw_and_full_yaw() -> None:
 def test_parabola_term_is_forced_vortex_rise() -> None:
     t = np.arange(0.0, 3.0, DT)
     rate = 3.0
-    motion = motion_from_arrays(t, np.zeros((t.size, 3)), yaw=rate * t,
-                                yaw_rate=np.full(t.size, rate))
+    motion = motion_from_arrays(
+        t, np.zeros((t.size, 3)), yaw=rate * t, yaw_rate=np.full(t.size, rate)
+    )
     res = predict(motion, Container(), "L1")
     np.testing.assert_allclose(res.eta, 0.049**2 * rate**2 / (4 * 9.80665), rtol=1e-12)
     np.testing.assert_allclose(res.extra["eta_translation"], 0.0, atol=1e-15)
@@ -193,4 +234,6 @@ def test_tilt_compensation_cancels_sloshing_end_to_end(model: str) -> None:
             assert eta_end < 0.01 * ref
         else:
             # single-mode NL SMD carries only 2/(xi^2-1) of the rigid-tilt part
-            assert eta_end == pytest.approx(2.0 * ref, rel=0.2 if model == "NLtilt" else 0.05)
+            assert eta_end == pytest.approx(
+                2.0 * ref, rel=0.2 if model == "NLtilt" else 0.05
+            )

@@ -18,13 +18,31 @@ def _motion(scale: float = 1.0, dt: float = DT, duration: float = 3.0):
     fd = (30 * s**2 - 60 * s**3 + 30 * s**4) / 1.5
     f = 10 * s**3 - 15 * s**4 + 6 * s**5
     acc = scale * np.column_stack([0.4 * fdd, -0.3 * fdd, 0.1 * fdd])
-    return motion_from_arrays(t, acc, yaw=f, yaw_rate=fd, yaw_acc=fdd,
-                              tilt=0.3 * f, tilt_rate=0.3 * fd, tilt_acc=0.3 * fdd)
+    return motion_from_arrays(
+        t,
+        acc,
+        yaw=f,
+        yaw_rate=fd,
+        yaw_acc=fdd,
+        tilt=0.3 * f,
+        tilt_rate=0.3 * fd,
+        tilt_acc=0.3 * fdd,
+    )
 
 
 def test_thesis_model_names_present() -> None:
-    for name in ("P1", "P2", "L1", "L2", "NL1", "NL2", "Ltilt", "NLtilt", "Ptilt",
-                 "multimode"):
+    for name in (
+        "P1",
+        "P2",
+        "L1",
+        "L2",
+        "NL1",
+        "NL2",
+        "Ltilt",
+        "NLtilt",
+        "Ptilt",
+        "multimode",
+    ):
         assert name in MODEL_NAMES
 
 
@@ -94,3 +112,18 @@ def test_spherical_parametrisations_agree() -> None:
     assert zy.peak == pytest.approx(yx.peak, rel=1e-3)
     k = yx.eta > 0.2 * yx.peak
     np.testing.assert_allclose(zy.eta[k], yx.eta[k], rtol=5e-3)
+
+
+def test_compiled_input_staging_matches_model_inputs() -> None:
+    from sloshlab.sloshing.integrate import fill_inputs
+
+    m = _motion()
+    m = type(m)(
+        **{
+            **{f: getattr(m, f) for f in m.__dataclass_fields__},
+            "tilt_axis": np.array([0.6, 0.8, 0.0]),
+        }
+    )
+    out = np.empty((m.n_steps, 13))
+    fill_inputs(m, out)
+    np.testing.assert_allclose(out, m.model_inputs(), rtol=0, atol=1e-15)

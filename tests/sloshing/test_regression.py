@@ -48,7 +48,9 @@ def _te(name: str) -> float:
 def lab_motions(matrix_dir: Path) -> dict[str, object]:
     out = {}
     for name in _names(matrix_dir):
-        out[name] = motion_from_ee_csv(matrix_dir / "motions/validation_2024/ee" / f"{name}.csv")
+        out[name] = motion_from_ee_csv(
+            matrix_dir / "motions/validation_2024/ee" / f"{name}.csv"
+        )
     return out
 
 
@@ -57,18 +59,27 @@ def test_against_independent_port(lab_motions: dict[str, object]) -> None:
     c = Container()
     for name, ref in PORT.items():
         m = lab_motions[name]
-        got = [predict(m, c, model, extend=_te(name) + 1.0).peak * 1000
-               for model in ("L2", "L1", "NL2")]
-        got.append(predict(m, c, "multimode", n_modes=3, extend=_te(name) + 1.0).peak * 1000)
+        got = [
+            predict(m, c, model, extend=_te(name) + 1.0).peak * 1000
+            for model in ("L2", "L1", "NL2")
+        ]
+        got.append(
+            predict(m, c, "multimode", n_modes=3, extend=_te(name) + 1.0).peak * 1000
+        )
         # the port used analytic inputs and RK45; we differentiate the EE file
         np.testing.assert_allclose(got, ref, rtol=5e-3, err_msg=name)
 
 
 @pytest.mark.slow
-def test_accuracy_target_le_rd_trd(matrix_dir: Path, lab_motions: dict[str, object]) -> None:
+def test_accuracy_target_le_rd_trd(
+    matrix_dir: Path, lab_motions: dict[str, object]
+) -> None:
     names = _names(matrix_dir)
     assert len(names) == 18
-    containers = {"theory": Container(), "F/T decay": Container(omega=19.049, zeta=0.00666)}
+    containers = {
+        "theory": Container(),
+        "F/T decay": Container(omega=19.049, zeta=0.00666),
+    }
     medians = {}
     for label, c in containers.items():
         for model in ("L2", "NL1", "NL2", "P2", "multimode"):
@@ -99,4 +110,6 @@ def test_batch_equals_single(lab_motions: dict[str, object]) -> None:
     res = predict_batch(ms[0], sweep, "L2")
     peaks = [r.peak for r in res]
     assert peaks == sorted(peaks, reverse=True)  # more damping, lower peak
-    np.testing.assert_allclose(res[0].eta, predict(ms[0], sweep[0], "L2").eta, atol=1e-15)
+    np.testing.assert_allclose(
+        res[0].eta, predict(ms[0], sweep[0], "L2").eta, atol=1e-15
+    )

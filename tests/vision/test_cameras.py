@@ -59,11 +59,11 @@ def _views(board_img: np.ndarray, px_per_m: float, board_w: float, board_h: floa
 
 
 def test_lab_intrinsics_vendored_equal_the_lab_file(lab_intrinsics: Any) -> None:
-    from sloshlab.vision.synthetic import LAB_GOPRO_INTRINSICS_1080P as v
+    from sloshlab.vision.synthetic import LAB_GOPRO_INTRINSICS_1080P as LAB
 
-    np.testing.assert_allclose(v.camera_matrix, lab_intrinsics.camera_matrix, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(v.dist_coeffs, lab_intrinsics.dist_coeffs, rtol=0, atol=1e-15)
-    assert v.size == (1920, 1080)
+    np.testing.assert_allclose(LAB.camera_matrix, lab_intrinsics.camera_matrix, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(LAB.dist_coeffs, lab_intrinsics.dist_coeffs, rtol=0, atol=1e-15)
+    assert LAB.size == (1920, 1080)
 
 
 def test_scaled_intrinsics_project_consistently(lab_intrinsics: Any, rng: np.random.Generator) -> None:
@@ -91,7 +91,11 @@ def test_rays_invert_projection(model: str, rng: np.random.Generator) -> None:
 
 @pytest.mark.parametrize("model", ["pinhole", "fisheye"])
 def test_intrinsics_yaml_roundtrip(tmp_path: Path, model: str) -> None:
-    from sloshlab.vision.cameras import CameraIntrinsics, read_intrinsics, write_intrinsics
+    from sloshlab.vision.cameras import (
+        CameraIntrinsics,
+        read_intrinsics,
+        write_intrinsics,
+    )
 
     K = np.array([[905.2, 0, 960.9], [0, 922.8, 557.0], [0, 0, 1]])
     D = np.array([0.0158, -0.0567, 0.0, 0.0, 0.0]) if model == "pinhole" else np.array(
@@ -228,3 +232,20 @@ def test_marker_not_found(lab_intrinsics: Any, lab_poses: dict[str, np.ndarray])
                              size=0.039, source="cam")
     with pytest.raises(ConfigError, match="unknown ArUco dictionary"):
         estimate_marker_pose([img], intr, dictionary="DICT_7X7_9", marker_id=0, size=0.039)
+
+
+def test_marker_pose_through_a_fisheye_lens() -> None:
+    from sloshlab.vision.cameras import CameraIntrinsics, estimate_marker_pose
+    from sloshlab.vision.synthetic import render_marker_view
+
+    K = np.array([[420.0, 0, 479.5], [0, 420.0, 269.5], [0, 0, 1]])
+    intr = CameraIntrinsics(K, np.array([0.08, -0.02, 0.004, -0.001]), 960, 540, "fisheye")
+    T = np.eye(4)
+    T[:3, :3] = _rot(np.pi + 0.3, 0.5, 0.1)  # marker facing the camera, tilted
+    T[:3, 3] = [0.04, -0.02, 0.16]
+    img = render_marker_view(intr, T, marker_size=0.039, supersampling=2, noise=1.0)
+    pose = estimate_marker_pose([img] * 3, intr, dictionary="DICT_6X6_250", marker_id=0,
+                                size=0.039)
+    assert np.linalg.norm(pose.marker2cam[:3, 3] - T[:3, 3]) < 3e-3
+    cos = (np.trace(pose.marker2cam[:3, :3].T @ T[:3, :3]) - 1) / 2
+    assert np.degrees(np.arccos(min(1.0, cos))) < 1.5

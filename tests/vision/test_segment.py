@@ -57,7 +57,11 @@ def test_calibrated_thresholds_find_the_dye_and_a_subpixel_edge() -> None:
 
 def test_lighting_ramp_breaks_fixed_thresholds_not_calibrated_ones() -> None:
     """A light that turns blue-ish (R and G dimmed) turns the white backdrop 'blue'."""
-    from sloshlab.vision.segment import THESIS_THRESHOLDS, LiquidSegmenter, calibrate_thresholds
+    from sloshlab.vision.segment import (
+        THESIS_THRESHOLDS,
+        LiquidSegmenter,
+        calibrate_thresholds,
+    )
 
     liquid, background, reference = _masks()
     thr = calibrate_thresholds([_crop(seed=s) for s in range(5)], liquid, background, reference)

@@ -110,8 +110,8 @@ def test_videos_sync_within_0_1_ms(experiment: Any) -> None:
 
 def test_no_audio_track(tmp_path: Path, rig: Any) -> None:
     from sloshlab.errors import DataFileError
-    from sloshlab.vision.synthetic import write_synthetic_experiment
     from sloshlab.vision.sync import sync_videos
+    from sloshlab.vision.synthetic import write_synthetic_experiment
 
     ex = write_synthetic_experiment(tmp_path, rig=rig, duration=0.5, audio=False)
     with pytest.raises(DataFileError, match="has no audio track"):

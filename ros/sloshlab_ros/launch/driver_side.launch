@@ -5,6 +5,8 @@
 
     roslaunch sloshlab_ros driver_side.launch                       # everything simulated
     roslaunch sloshlab_ros driver_side.launch simulated_driver:=false   # the real C4G driver runs
+    roslaunch sloshlab_ros driver_side.launch simulated_robot:=true     # the MuJoCo robot instead
+        # of the kinematic driver (sloshlab simulate-robot in ROS 1 serve mode, issue 8)
     roslaunch sloshlab_ros driver_side.launch controller:=comau_smartsix5_position_controller
         # stream std_msgs/Float64MultiArray to a simulated robot's /<controller>/commands and read
         # /joint_states (the thesis' Gazebo topics; the MuJoCo robot of sloshlab.simulation)
@@ -14,6 +16,8 @@
 <launch>
   <arg name="robot" default="smartsix" doc="smartsix or racer5"/>
   <arg name="simulated_driver" default="true" doc="start sloshlab's simulated C4G driver"/>
+  <arg name="simulated_robot" default="false" doc="start the MuJoCo robot (replaces the simulated driver)"/>
+  <arg name="start" default="matrix2024" doc="simulated robot: initial configuration by name"/>
   <arg name="degrees" default="false" doc="the driver topics carry degrees (old driver)"/>
   <arg name="command_topic" default="/comau_smart_six/joint_command"/>
   <arg name="state_topic" default="/comau_smart_six/joint_states"/>
@@ -30,9 +34,13 @@
   <arg name="_srv_deg" value="$(eval '' if arg('controller') else arg('_deg'))"/>
   <arg name="_stream" value="--robot $(arg robot) --overrun $(arg overrun) --max-lateness $(arg max_lateness_ms) $(arg _target)"/>
 
-  <node if="$(arg simulated_driver)" pkg="sloshlab_ros" type="driver_node" name="comau_smart_six_driver"
+  <arg name="_kinematic_driver" value="$(eval arg('simulated_driver') and not arg('simulated_robot'))"/>
+  <node if="$(arg _kinematic_driver)" pkg="sloshlab_ros" type="driver_node" name="comau_smart_six_driver"
         output="screen" required="true"
         args="--robot $(arg robot) --deadline $(arg deadline_ms) $(arg _deg) --command-topic $(arg command_topic) --state-topic $(arg state_topic)"/>
+
+  <node if="$(arg simulated_robot)" pkg="sloshlab_ros" type="sim_robot_node" name="simulated_robot"
+        output="screen" required="true" args="--robot $(arg robot) --start $(arg start)"/>
 
   <node pkg="sloshlab_ros" type="ee_action_server" name="ee_action_server" output="screen"
         args="$(arg _stream) $(arg _srv_deg) --ns $(arg ee_action) --tool $(arg tool)"/>

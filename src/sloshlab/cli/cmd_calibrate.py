@@ -97,7 +97,11 @@ def _run_intrinsics(args: argparse.Namespace) -> int:
 
 
 def _run_extrinsics(args: argparse.Namespace) -> int:
-    from sloshlab.vision.cameras import estimate_marker_pose, read_intrinsics, write_marker_pose
+    from sloshlab.vision.cameras import (
+        estimate_marker_pose,
+        read_intrinsics,
+        write_marker_pose,
+    )
     from sloshlab.vision.video import iter_gray_frames
 
     intr = read_intrinsics(args.intrinsics)

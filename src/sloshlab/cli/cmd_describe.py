@@ -66,7 +66,10 @@ def _run(args: argparse.Namespace) -> int:
     elif args.format == "xacro":
         text = desc.to_xacro()
     elif args.format == "mjcf":
-        text = desc.to_mjcf()
+        from sloshlab.simulation.physics import spurious_contact_pairs
+
+        # with the contact exclusions the simulator uses (computed with MuJoCo)
+        text = desc.to_mjcf(exclude=spurious_contact_pairs(desc))
     else:
         from sloshlab.simulation.rviz import rviz_config
 

@@ -37,36 +37,82 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("trajectory", help="EE trajectory CSV (t, x, y, z, qx, qy, qz, qw)")
+    parser.add_argument(
+        "trajectory", help="EE trajectory CSV (t, x, y, z, qx, qy, qz, qw)"
+    )
     parser.add_argument("-o", "--output", required=True, help="output CSV path")
-    parser.add_argument("--model", default="NL2",
-                        help="model name, or 'all' for every model (default NL2)")
-    parser.add_argument("--radius", type=float, default=0.049,
-                        help="container inner radius [m] (default 0.049, the lab's cup)")
-    parser.add_argument("--fill", type=float, default=0.08,
-                        help="liquid fill height at rest [m] (default 0.08)")
-    parser.add_argument("--modes", type=int, default=3,
-                        help="number of modes of the multimode model (default 3)")
-    parser.add_argument("--omega", type=float, default=None,
-                        help="identified mode-1 frequency [rad/s] (default: theory)")
-    parser.add_argument("--zeta", type=float, default=None,
-                        help="identified damping ratio [-] (default: formula)")
-    parser.add_argument("--robot", default="smartsix",
-                        help="robot whose forward kinematics gives the start pose")
-    parser.add_argument("--q0", default="0,-0.1,-1.9,0,-1.8,3.14",
-                        help="start joints, 6 comma-separated values [rad] (default: the "
-                             "2024 campaign's)")
-    parser.add_argument("--q0-deg", action="store_true",
-                        help="read --q0 in degrees instead of radians")
-    parser.add_argument("--tool-offset", type=float, default=0.08,
-                        help="TCP offset along the flange z axis [m] (default 0.08)")
-    parser.add_argument("--absolute", action="store_true",
-                        help="the CSV already holds TCP poses in the world frame")
-    parser.add_argument("--extend", type=float, default=0.0,
-                        help="seconds of rest appended after the motion (default 0)")
-    parser.add_argument("--method", default="rk4",
-                        help="'rk4' (fixed step on the file's sampling, default) or "
-                             "'adaptive' (scipy solve_ivp RK45)")
+    parser.add_argument(
+        "--model",
+        default="NL2",
+        help="model name, or 'all' for every model (default NL2)",
+    )
+    parser.add_argument(
+        "--radius",
+        type=float,
+        default=0.049,
+        help="container inner radius [m] (default 0.049, the lab's cup)",
+    )
+    parser.add_argument(
+        "--fill",
+        type=float,
+        default=0.08,
+        help="liquid fill height at rest [m] (default 0.08)",
+    )
+    parser.add_argument(
+        "--modes",
+        type=int,
+        default=3,
+        help="number of modes of the multimode model (default 3)",
+    )
+    parser.add_argument(
+        "--omega",
+        type=float,
+        default=None,
+        help="identified mode-1 frequency [rad/s] (default: theory)",
+    )
+    parser.add_argument(
+        "--zeta",
+        type=float,
+        default=None,
+        help="identified damping ratio [-] (default: formula)",
+    )
+    parser.add_argument(
+        "--robot",
+        default="smartsix",
+        help="robot whose forward kinematics gives the start pose",
+    )
+    parser.add_argument(
+        "--q0",
+        default="0,-0.1,-1.9,0,-1.8,3.14",
+        help="start joints, 6 comma-separated values [rad] (default: the "
+        "2024 campaign's)",
+    )
+    parser.add_argument(
+        "--q0-deg", action="store_true", help="read --q0 in degrees instead of radians"
+    )
+    parser.add_argument(
+        "--tool-offset",
+        type=float,
+        default=0.08,
+        help="TCP offset along the flange z axis [m] (default 0.08)",
+    )
+    parser.add_argument(
+        "--absolute",
+        action="store_true",
+        help="the CSV already holds TCP poses in the world frame",
+    )
+    parser.add_argument(
+        "--extend",
+        type=float,
+        default=0.0,
+        help="seconds of rest appended after the motion (default 0)",
+    )
+    parser.add_argument(
+        "--method",
+        default="rk4",
+        help="'rk4' (fixed step on the file's sampling, default) or "
+        "'adaptive' (scipy solve_ivp RK45)",
+    )
     parser.add_argument("--plot", default=None, help="also write a PNG plot of eta(t)")
     parser.set_defaults(func=_run)
 
@@ -103,17 +149,25 @@ def _run(args: argparse.Namespace) -> int:
         predict,
     )
 
-    container = Container(args.radius, args.fill, n_modes=max(args.modes, 1),
-                          omega=args.omega, zeta=args.zeta)
+    container = Container(
+        args.radius,
+        args.fill,
+        n_modes=max(args.modes, 1),
+        omega=args.omega,
+        zeta=args.zeta,
+    )
     if args.absolute:
         from sloshlab.trajectory.io import read_ee_csv
 
         traj = read_ee_csv(args.trajectory)
         motion = motion_from_ee(traj.t, traj.transforms())
     else:
-        motion = motion_from_ee_csv(args.trajectory, robot=args.robot,
-                                    q0=_parse_q0(args.q0, args.q0_deg),
-                                    tool_offset=args.tool_offset)
+        motion = motion_from_ee_csv(
+            args.trajectory,
+            robot=args.robot,
+            q0=_parse_q0(args.q0, args.q0_deg),
+            tool_offset=args.tool_offset,
+        )
     names = list(MODEL_NAMES) if args.model == "all" else [args.model]
     for name in names:
         if name not in MODEL_NAMES:
@@ -147,9 +201,13 @@ def _run(args: argparse.Namespace) -> int:
     if args.plot:
         from sloshlab._optional import require
 
-        matplotlib = require("matplotlib", extra="plot", purpose="sloshlab predict --plot")
+        matplotlib = require(
+            "matplotlib", extra="plot", purpose="sloshlab predict --plot"
+        )
         matplotlib.use("Agg")
-        plt = require("matplotlib.pyplot", extra="plot", purpose="sloshlab predict --plot")
+        plt = require(
+            "matplotlib.pyplot", extra="plot", purpose="sloshlab predict --plot"
+        )
         fig, ax = plt.subplots(figsize=(8, 4))
         for name, res in results.items():
             ax.plot(res.t, res.eta * 1000, label=name, lw=1)

@@ -29,8 +29,9 @@ Writes (all optional): an MCAP log (ROS 2 profile, CDR; rosbags/Foxglove read it
 /sloshlab/container_pose (geometry_msgs/PoseStamped) and /sloshlab/simulation_stats; a
 preview video of the two support cameras side by side; a self-contained HTML viewer.
 
-Exit code 0, or 3 when the trajectory made the support, container or a camera collide
-with the arm or the floor, or the tracking error exceeds --max-error.
+Exit code 0, or 3 on a collision (the arm with itself, the support, container or a
+camera with the arm, anything with the floor) or when the tracking error exceeds
+--max-error.
 
 As a ROS node (no CSV): the simulated robot behind the thesis' topics, until Ctrl-C
   sloshlab simulate-robot --serve ros1 --start matrix2024     (needs a roscore)
@@ -59,6 +60,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
                    help="subtracted from every row [deg]")
     p.add_argument("--tool-offset", default="0,0,80", metavar="X,Y,Z",
                    help="TCP in the flange frame [mm] (default 0,0,80: the lab's container)")
+    p.add_argument("--unwrap", action="store_true",
+                   help="remove 2 pi jumps of the multi-turn joints (joint 6: the lab's 2024 files "
+                        "store it wrapped to (-pi, pi])")
     p.add_argument("--video", type=Path, default=None,
                    help="preview MP4 of the two support cameras side by side")
     p.add_argument("--overview", action="store_true",
@@ -132,6 +136,16 @@ def _run(args: argparse.Namespace) -> int:
     if args.q_offset is not None:
         offset = parse_vector(args.q_offset, 6, name="--q-offset", scale=math.pi / 180.0)
     traj = read_joint_csv(args.joints, dt=args.dt * 1e-3, q_offset=offset)
+    if args.unwrap:
+        import numpy as np
+
+        from sloshlab.robots import get_robot
+        from sloshlab.trajectory.io import JointTrajectory
+
+        mt = get_robot(args.robot).multi_turn
+        q_unwrapped = traj.q.copy()
+        q_unwrapped[:, mt] = np.unwrap(traj.q[:, mt], axis=0)
+        traj = JointTrajectory(traj.t, q_unwrapped)
     tool = Tool.from_offset(parse_vector(args.tool_offset, 3, name="--tool-offset", scale=1e-3))
     try:
         width, height = (int(v) for v in args.size.lower().split("x"))
@@ -158,6 +172,14 @@ def _run(args: argparse.Namespace) -> int:
         if video is not None:
             video.close()
     print(f"{args.joints}: {run.summary()}")
+    from sloshlab.robots import check_joint_trajectory
+
+    check = check_joint_trajectory(run.robot, traj.t, traj.q)
+    if check.ok:
+        print("limit check (positions, speeds <= v_max/2): ok")
+    else:
+        print(f"limit check (positions, speeds <= v_max/2, thesis §3.2.3): {len(check.failures)} "
+              f"failure(s), worst: {check.failures[0]}")
     if args.output is not None:
         from sloshlab.simulation.record import write_run_mcap
 

@@ -1,3 +1,4 @@
+# mypy: disable-error-code="type-arg,assignment"
 """ROS 2 message types as Cyclone DDS IDL structs (imported only when DDS is used).
 
 Type names follow rmw's mangling ``<pkg>::msg::dds_::<Name>_``; the layouts are the ROS 2

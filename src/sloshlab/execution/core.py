@@ -344,15 +344,16 @@ def validate_trajectory(
         if qc.shape != (6,) or not np.isfinite(qc).all():
             msg = f"current joint state must be 6 finite angles, got {qc!r}"
             raise ExecutionError(msg)
-        err = np.abs(q_arr[0] - qc)
-        if (err > start_tolerance).any():
-            j = int(np.argmax(err))
+        diff = np.abs(q_arr[0] - qc)
+        if (diff > start_tolerance).any():
+            j = int(np.argmax(diff))
             msg = (f"{source}: refused: the first sample is not the robot's current state; "
-                   f"joint {j + 1} differs by {np.degrees(err[j]):.3f} deg "
+                   f"joint {j + 1} differs by {np.degrees(diff[j]):.3f} deg "
                    f"(first sample {np.degrees(q_arr[0, j]):.3f} deg, robot at "
                    f"{np.degrees(qc[j]):.3f} deg; tolerance {np.degrees(start_tolerance):.3f} deg)")
             raise ExecutionError(msg)
     q_arr = np.ascontiguousarray(q_arr)
     q_arr.setflags(write=False)
-    t0.setflags(write=False)
-    return ValidatedTrajectory(t=t0, q=q_arr, dt=float(dt), joint_names=tuple(robot.joint_names))
+    t_out: NDArray[np.float64] = np.asarray(t0, dtype=np.float64)
+    t_out.setflags(write=False)
+    return ValidatedTrajectory(t=t_out, q=q_arr, dt=float(dt), joint_names=tuple(robot.joint_names))

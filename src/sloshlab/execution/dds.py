@@ -140,8 +140,8 @@ class _Writer:
 
         self.topic = topic
         dp = participant()
-        self._topic = Topic(dp, dds_topic_name(topic), idl_type, qos=_qos())
-        self._writer = DataWriter(dp, self._topic, qos=_qos())
+        self._topic: Any = Topic(dp, dds_topic_name(topic), idl_type, qos=_qos())
+        self._writer: Any = DataWriter(dp, self._topic, qos=_qos())
 
     def wait_for_subscribers(self, n: int = 1, timeout: float = 5.0) -> None:
         """Block until ``n`` readers are matched (RosError after ``timeout`` [s])."""
@@ -212,9 +212,9 @@ class _Reader:
         self.topic = topic
         self.count = 0
         dp = participant()
-        self._topic = Topic(dp, dds_topic_name(topic), idl_type, qos=_qos())
-        listener = Listener(on_data_available=self._on_data)
-        self._reader = DataReader(dp, self._topic, qos=_qos(), listener=listener)
+        self._topic: Any = Topic(dp, dds_topic_name(topic), idl_type, qos=_qos())
+        listener = Listener(on_data_available=self._on_data)  # type: ignore[no-untyped-call]
+        self._reader: Any = DataReader(dp, self._topic, qos=_qos(), listener=listener)
         self._closed = False
 
     def _on_data(self, reader: Any) -> None:

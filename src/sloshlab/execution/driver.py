@@ -10,7 +10,7 @@ kinematic arm, one :meth:`step` per 2 ms cycle:
   than ``v_max`` from the current position, raises an alarm; the driver latches a
   fault and brakes to rest (commands are then ignored until :meth:`reset`);
 * **step filtering** -- the arm follows the command through a rate limiter bounded by
-  ``v_max`` and the braking distance under ``a_max`` (no overshoot, no step);
+  ``v_max`` and ``a_max`` (a smooth stream is tracked exactly; a step becomes a ramp);
 * **deadline monitoring** -- while the arm moves, a gap between commands longer than
   ``deadline`` raises a "deadline missed" alarm and the arm brakes to rest.
 """
@@ -47,18 +47,15 @@ class DriverConfig:
     acceleration : array-like or None
         Acceleration bound of the step filter [rad/s^2] (default: the robot's limits,
         else ``v_max / 0.2 s``).
-    moving_tolerance : float
-        |q_cmd - q| [rad] below which the arm counts as at rest.
     """
 
     dt: float = 0.002
     deadline: float = 0.05
     max_command_speed: float = 1.0
     acceleration: npt.ArrayLike | None = None
-    moving_tolerance: float = 1e-6
 
     def __post_init__(self) -> None:
-        for name in ("dt", "deadline", "max_command_speed", "moving_tolerance"):
+        for name in ("dt", "deadline", "max_command_speed"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 msg = f"driver {name} must be > 0, got {v!r}"
@@ -156,8 +153,8 @@ class SimulatedDriver:
         return True
 
     def reset(self) -> None:
-        """Clear a latched fault (the arm must be at rest)."""
-        if np.abs(self.v).max() > 1e-9:
+        """Clear a latched fault (only once the arm is at rest)."""
+        if np.abs(self.v).max() > 0.0:
             return
         self.fault = ""
         self.target = self.q.copy()
@@ -165,9 +162,13 @@ class SimulatedDriver:
 
     @property
     def moving(self) -> bool:
-        """True while the arm moves or has not reached its target."""
-        return bool(np.abs(self.v).max() > 1e-9 or
-                    np.abs(self.target - self.q).max() > self.config.moving_tolerance)
+        """True while the arm or the command stream moves faster than ``a_max * dt``.
+
+        That speed is what the arm can shed in one cycle: below it a stream that ends is
+        a normal end of motion, above it the stream stopped mid-motion.
+        """
+        thr = self._acc * self.config.dt
+        return bool((np.abs(self.v) > thr).any() or (np.abs(self.target_velocity) > thr).any())
 
     # -------------------------------------------------------------- cycle
     def step(self) -> NDArray[np.float64]:
@@ -189,19 +190,18 @@ class SimulatedDriver:
             return self.q.copy()
         err = self.target - self.q
         vmax = self.robot.velocity_limits
-        # feed-forward of the command's own speed, plus a correction no faster than the
-        # speed from which the error can still be closed under a_max (no overshoot)
-        v_fb = np.sign(err) * np.minimum(np.abs(err) / dt, np.sqrt(2.0 * self._acc * np.abs(err)))
-        # the command's feed-forward only while it is still ahead
+        # feed-forward of the command stream's own speed while it is still ahead, plus a
+        # correction no faster than the speed from which the error can be closed under
+        # a_max; never asking for more than the remaining error in one cycle
+        # (discrete braking: v dt + v^2 / 2a <= |err|)
+        ad = self._acc * dt
+        v_brake = np.sqrt(ad * ad + 2.0 * self._acc * np.abs(err)) - ad
+        v_fb = np.sign(err) * np.minimum(np.abs(err) / dt, v_brake)
         v_ff = np.where(self.target_velocity * err > 0, self.target_velocity, 0.0)
         v_des = np.clip(v_ff + v_fb, -vmax, vmax)
         v_des = np.where(np.abs(v_des * dt) > np.abs(err), err / dt, v_des)
+        # the arm's acceleration is bounded: a command that stops abruptly is overshot
         v_new = self.v + np.clip(v_des - self.v, -self._acc * dt, self._acc * dt)
-        step = v_new * dt
-        # never pass the target within a cycle
-        step = np.where(np.abs(step) > np.abs(err), err, step)
-        self.q = self.q + step
-        self.v = step / dt
-        if np.abs(self.target - self.q).max() <= self.config.moving_tolerance:
-            self.target_velocity = np.zeros(6)
+        self.q = self.q + v_new * dt
+        self.v = v_new
         return self.q.copy()

@@ -17,6 +17,7 @@ from __future__ import annotations
 import sys
 import threading
 import time
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -96,8 +97,9 @@ def run_driver_node(
     alarm_pub = None
     if backend == "ros1":
         from sloshlab.execution import ros1 as tr
+        from sloshlab.execution.ros1_msgs import import_rospy
 
-        rospy = tr.import_rospy()
+        rospy = import_rospy()
         from std_msgs.msg import Empty, String
 
         tr.init_node(node_name, anonymous=False)
@@ -114,6 +116,7 @@ def run_driver_node(
         def publish_alarm(text: str) -> None:
             print(f"driver alarm: {text}", file=sys.stderr, flush=True)
 
+    sub: Any
     if controller is not None:
         sub = tr.CommandArraySubscriber(cmd_topic, callback=on_array_cmd)
     else:

@@ -19,8 +19,13 @@ Rules (ros2_controllers ``joint_trajectory_controller``, ``validate_trajectory_m
 
 Like the controller, a first point with ``time_from_start > 0`` is reached from the
 current state (the current state is prepended at t = 0); a first point at t = 0 must
-equal the current state. Interpolation: positions only -> linear, with velocities ->
-cubic Hermite, with accelerations -> quintic, sampled at the 2 ms stream period.
+equal the current state. Interpolation, sampled at the 2 ms stream period: with
+velocities -> cubic Hermite, with accelerations too -> quintic (as the controller);
+positions only -> a C2 cubic spline clamped to rest at both ends. The controller would
+interpolate linearly, which leaves velocity steps at every point and at the end; a
+driver that tracks positions at 500 Hz (the C4G) cannot follow them, so sloshlab uses
+the smooth spline that ros2_control's newer ``positions_upsampling`` also chooses.
+For dense (500 Hz) point lists both give the points themselves.
 Tolerances: 0 means the server default, -1 means unchecked (JointTolerance docs).
 """
 
@@ -35,7 +40,12 @@ import numpy.typing as npt
 from numpy.typing import NDArray
 
 from sloshlab.errors import ExecutionError
-from sloshlab.execution.core import DEFAULT_DT, ValidatedTrajectory, validate_trajectory
+from sloshlab.execution.core import (
+    DEFAULT_DT,
+    DEFAULT_START_TOLERANCE,
+    ValidatedTrajectory,
+    validate_trajectory,
+)
 from sloshlab.robots.model import RobotModel
 
 __all__ = [
@@ -140,7 +150,7 @@ def _reject(code: int, text: str) -> PreparedGoal:
 def _sample(t_pts: NDArray[np.float64], p: NDArray[np.float64], v: NDArray[np.float64] | None,
             a: NDArray[np.float64] | None, dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     n = int(math.floor(t_pts[-1] / dt + 1e-9)) + 1
-    t = np.arange(n) * dt
+    t: NDArray[np.float64] = np.arange(n, dtype=np.float64) * dt
     if t[-1] < t_pts[-1] - 1e-12:
         t = np.append(t, t_pts[-1])
     seg = np.clip(np.searchsorted(t_pts, t, side="right") - 1, 0, len(t_pts) - 2)
@@ -148,8 +158,13 @@ def _sample(t_pts: NDArray[np.float64], p: NDArray[np.float64], v: NDArray[np.fl
     s = (t - t_pts[seg])[:, None]
     p0, p1 = p[seg], p[seg + 1]
     if v is None:
-        q = p0 + (p1 - p0) * (s / T)
-    elif a is None:  # cubic Hermite
+        # positions only: a C2 cubic spline through the points, clamped to rest at both
+        # ends (see the module docstring for why not linear)
+        from scipy.interpolate import CubicSpline
+
+        q: NDArray[np.float64] = CubicSpline(t_pts, p, axis=0, bc_type="clamped")(t)
+        return t, q
+    if a is None:  # cubic Hermite
         v0, v1 = v[seg], v[seg + 1]
         x = s / T
         h00, h10, h01, h11 = 2 * x**3 - 3 * x**2 + 1, x**3 - 2 * x**2 + x, -2 * x**3 + 3 * x**2, x**3 - x**2
@@ -251,9 +266,9 @@ def prepare_goal(
 
     vel = opt(goal.velocities, "velocities")
     acc = opt(goal.accelerations, "accelerations")
-    for x in (vel, acc):
-        if isinstance(x, str):
-            return _reject(INVALID_GOAL, x)
+    for opt_x in (vel, acc):
+        if isinstance(opt_x, str):
+            return _reject(INVALID_GOAL, opt_x)
     assert not isinstance(vel, str) and not isinstance(acc, str)
     if acc is not None and vel is None:
         return _reject(INVALID_GOAL, "accelerations given without velocities")
@@ -289,8 +304,9 @@ def prepare_goal(
         return _reject(INVALID_GOAL, "a single point at time_from_start 0 gives nothing to execute")
     t, q = _sample(t_pts, pos, vel, acc, dt)
     try:
-        kwargs = {} if start_tolerance is None else {"start_tolerance": start_tolerance}
-        traj = validate_trajectory(robot, t, q, q_current=qc, dt=dt, source="goal", **kwargs)
+        traj = validate_trajectory(robot, t, q, q_current=qc, dt=dt, source="goal",
+                                   start_tolerance=DEFAULT_START_TOLERANCE if start_tolerance is None
+                                   else start_tolerance)
     except ExecutionError as err:
         return _reject(INVALID_GOAL, str(err))
     ptol = _tolerances(robot_names, goal.path_tolerance, default_path_tolerance, 0.0, "path")

@@ -90,6 +90,7 @@ def _endpoints(backend: str, *, joint_names: tuple[str, ...], command_topic: str
         health = None
         closers = []
     source = tr.JointStateSubscriber(st_topic, degrees=degrees)
+    sink: Any
     if controller is not None:
         sink = tr.CommandArrayPublisher(cmd_topic)
     else:

@@ -54,7 +54,8 @@ def check_master(timeout: float = 1.0) -> None:
     old = socket.getdefaulttimeout()
     socket.setdefaulttimeout(timeout)
     try:
-        code, _, _ = xmlrpc.client.ServerProxy(uri).getPid("/sloshlab_probe")
+        reply: Any = xmlrpc.client.ServerProxy(uri).getPid("/sloshlab_probe")
+        code = reply[0]
     except (OSError, xmlrpc.client.Error) as err:
         msg = (f"no ROS master at {uri} ({err}); start one with 'roscore' "
                f"(tests: scripts/services.sh) or set ROS_MASTER_URI")

@@ -116,7 +116,8 @@ class _ExecServer:
             return (f"no recent joint state on {self.source.topic} (newest is "
                     f"{'missing' if st is None else f'{time.monotonic() - st.received:.2f} s old'})")
         try:
-            return st.ordered(self.robot.joint_names)
+            q: NDArray[np.float64] = st.ordered(self.robot.joint_names)
+            return q
         except Exception as err:  # noqa: BLE001 - reported to the client
             return str(err)
 
@@ -147,7 +148,7 @@ class _ExecServer:
         th.start()
 
     def _make_on_cycle(self, gh: Any, streamer: Streamer, prepared: Any) -> Callable[..., None]:
-        state = {"path_error": None}
+        state: dict[str, str | None] = {"path_error": None}
 
         def on_cycle(k: int, q: NDArray[np.float64], fb: JointState | None) -> None:
             if fb is not None and state["path_error"] is None:
@@ -364,11 +365,12 @@ _STATES = {0: "PENDING", 1: "ACTIVE", 2: "PREEMPTED", 3: "SUCCEEDED", 4: "ABORTE
 def _run_client(ns: str, action_cls: Any, goal: Any, *, timeout: float,
                 feedback_cb: Callable[[Any], None] | None, cancel_after: float | None) -> ActionOutcome:
     from sloshlab.execution import ros1
+    from sloshlab.execution.ros1_msgs import import_rospy
 
     actionlib = _actionlib()
     ros1.init_node("sloshlab_action_client")
     client = actionlib.SimpleActionClient(ns, action_cls)
-    if not client.wait_for_server(ros1.import_rospy().Duration(min(timeout, 10.0))):
+    if not client.wait_for_server(import_rospy().Duration(min(timeout, 10.0))):
         msg = f"no action server at {ns} (is 'sloshlab action ...-server' running?)"
         raise RosError(msg)
     # actionlib's start-up race: make sure the server hears our goal and we hear its status
@@ -385,7 +387,7 @@ def _run_client(ns: str, action_cls: Any, goal: Any, *, timeout: float,
             feedback_cb(fb)
 
     client.send_goal(goal, feedback_cb=on_fb)
-    rospy = ros1.import_rospy()
+    rospy = import_rospy()
     if cancel_after is not None:
         time.sleep(cancel_after)
         client.cancel_goal()

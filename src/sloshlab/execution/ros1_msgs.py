@@ -106,8 +106,8 @@ def ensure_generated(out: Path | None = None) -> Path:
         stamp = root / ".complete"
         if not stamp.is_file():
             try:
-                import genpy.generator
                 import genpy.generate_initpy
+                import genpy.generator
             except ImportError as err:
                 msg = "genpy is missing; apt-get install python3-genpy"
                 raise RosError(msg) from err

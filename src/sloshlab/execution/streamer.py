@@ -30,7 +30,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -59,7 +59,7 @@ __all__ = [
 DEFAULT_MAX_LATENESS = 0.010
 
 
-class OverrunPolicy(str, Enum):
+class OverrunPolicy(StrEnum):
     """What to do when a cycle misses its deadline by more than ``max_lateness``."""
 
     STOP = "stop"
@@ -75,12 +75,13 @@ class DeadlineScheduler:
         Cycle time [s].
     spin : float, optional
         How long before each deadline the loop stops sleeping and busy-waits [s]
-        (default 0.5 ms; 0 sleeps all the way).
+        (default 0.2 ms, which covers the usual wake-up delay of ``time.sleep`` on Linux
+        and costs about 10 % of a core at 500 Hz; 0 sleeps all the way).
     clock : callable, optional
         Monotonic clock in seconds (default ``time.monotonic``).
     """
 
-    def __init__(self, period: float, *, spin: float = 5e-4,
+    def __init__(self, period: float, *, spin: float = 2e-4,
                  clock: Callable[[], float] = time.monotonic) -> None:
         if not (math.isfinite(period) and period > 0):
             msg = f"period must be > 0 s, got {period!r}"
@@ -176,7 +177,7 @@ class StreamConfig:
         streamer's default leaves room for the sub-10 ms jitter of a non-real-time
         kernel and still catches the 20-57 ms stalls of a virtual CPU.
     spin : float
-        Busy-wait before each deadline [s].
+        Busy-wait before each deadline [s] (default 0.2 ms).
     stop_deceleration : array-like, shape (6,), or None
         Path deceleration bound when stopping [rad/s^2]; default half the robot's
         acceleration limits, or ``v_max / 0.25 s`` when it has none.
@@ -187,7 +188,7 @@ class StreamConfig:
 
     overrun: OverrunPolicy | str = OverrunPolicy.STOP
     max_lateness: float | None = None
-    spin: float = 5e-4
+    spin: float = 2e-4
     stop_deceleration: Any = None
     watchdog_timeout: float | None = 0.1
 
@@ -324,16 +325,19 @@ class Streamer:
     # ------------------------------------------------------------------ helpers
     def _position(self, s: float) -> NDArray[np.float64]:
         """Path position at trajectory time ``s`` (linear between samples)."""
-        q = self.traj.q
+        q: NDArray[np.float64] = self.traj.q
         x = s / self.traj.dt
         r = round(x)
         if abs(x - r) < 1e-9:  # on a sample: send it exactly
-            return q[min(int(r), q.shape[0] - 1)].copy()
+            exact: NDArray[np.float64] = q[min(int(r), q.shape[0] - 1)].copy()
+            return exact
         i = min(int(math.floor(x)), q.shape[0] - 1)
         if i >= q.shape[0] - 1:
-            return q[-1].copy()
+            last: NDArray[np.float64] = q[-1].copy()
+            return last
         f = x - i
-        return q[i] + f * (q[i + 1] - q[i])
+        out: NDArray[np.float64] = q[i] + f * (q[i + 1] - q[i])
+        return out
 
     def stop_duration(self, s: float) -> float:
         """Time to brake from full path speed at trajectory time ``s`` [s]."""

@@ -29,6 +29,7 @@ their exact primitive inertias; they are plausible, not identified.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 from xml.sax.saxutils import escape
@@ -405,14 +406,13 @@ class RobotDescription:
                 materials.setdefault(g.rgba, f"mat_{len(materials)}")
         for rgba, mname in materials.items():
             out.append(f'  <material name="{mname}"><color rgba="{_fmt(rgba)}"/></material>')
-        tool_children = self._tool_subtree()
+        support_links = self._support_links()
         for lk in self.links:
-            in_support = lk.name in tool_children and lk.name not in ("tcp",)
-            if xacro and in_support and lk.name in self._support_links():
+            if xacro and lk.name in support_links:
                 continue  # emitted inside the xacro:if below
             out.extend(self._urdf_link(lk, materials, xacro=xacro))
         for j in self.joints:
-            if xacro and j.child in self._support_links():
+            if xacro and j.child in support_links:
                 continue
             out.extend(self._urdf_joint(j, xacro=xacro))
         if xacro and self.support is not None:
@@ -469,10 +469,11 @@ class RobotDescription:
             else:
                 shape = f'<sphere radius="{_fmt([size[0]])}"/>'
             origin = f'<origin xyz="{xyz}" rpy="{rpy}"/>'
-            lines.append(f'    <visual name="{g.name}">{origin}<geometry>{shape}</geometry>'
+            gname = f"{lk.name}_{g.name}"  # unique in the document (MuJoCo's URDF import wants it)
+            lines.append(f'    <visual name="{gname}">{origin}<geometry>{shape}</geometry>'
                          f'<material name="{materials[g.rgba]}"/></visual>')
             if g.collision:
-                lines.append(f'    <collision name="{g.name}">{origin}<geometry>{shape}</geometry></collision>')
+                lines.append(f'    <collision name="{gname}">{origin}<geometry>{shape}</geometry></collision>')
         lines.append("  </link>")
         return lines
 
@@ -495,7 +496,8 @@ class RobotDescription:
 
     # ------------------------------------------------------------------ MJCF
     def to_mjcf(self, *, timestep: float = 0.002, kp: npt.ArrayLike | None = None,
-                kv: npt.ArrayLike | None = None, floor: bool = True) -> str:
+                kv: npt.ArrayLike | None = None, floor: bool = True,
+                exclude: Sequence[tuple[str, str]] = ()) -> str:
         """The description as a MuJoCo MJCF model with position servos (a string).
 
         Parameters
@@ -506,16 +508,21 @@ class RobotDescription:
             Servo stiffness [N m/rad] and the gain of the velocity feed-forward servo
             [N m s/rad]; default :meth:`servo_gains`.
         floor : bool, optional
-            Add a floor plane at z = 0 (visual and support collision only).
+            Add a floor plane at z = 0.
+        exclude : sequence of (str, str), optional
+            Body pairs whose contacts are ignored (MJCF ``<contact><exclude>``), e.g. the
+            pairs of primitives that overlap at q = 0 (see
+            :func:`sloshlab.simulation.physics.spurious_contact_pairs`).
 
         Notes
         -----
         Modelling choices (see ``docs/notes/issue-8.md``): implicit-fast integrator; every
         moving body has ``gravcomp="1"`` (the drive compensates gravity, as a real
-        controller does); arm-arm contacts are filtered out by ``contype/conaffinity``
-        (bit 1 = arm, bit 2 = support), so the only contacts are the support, container
-        and cameras hitting the arm or the floor -- the collisions the thesis' Gazebo
-        model was there to reveal. Quaternions are written in MuJoCo's (w, x, y, z) order.
+        controller does). Collision bits: arm geoms ``contype=1 conaffinity=1``, support,
+        container and cameras ``2/1``, floor ``4/3``: the arm collides with itself (minus
+        parent-child pairs and ``exclude``), the support with the arm and the floor, and
+        the parts of the support (rigidly joined) not with each other. Quaternions are
+        written in MuJoCo's (w, x, y, z) order.
         """
         kp_a, kv_a = self.servo_gains()
         if kp is not None:
@@ -548,7 +555,7 @@ class RobotDescription:
         ]
         if floor:
             out.append('    <geom name="floor" type="plane" size="3 3 0.05" material="grid" '
-                       'contype="0" conaffinity="2"/>')
+                       'contype="4" conaffinity="3"/>')
 
         def emit(body: str, depth: int, joint: Joint | None) -> None:
             pad = "  " * depth
@@ -584,9 +591,9 @@ class RobotDescription:
                 if not g.collision:
                     bits = 'contype="0" conaffinity="0"'
                 elif body in support_links:
-                    bits = 'contype="2" conaffinity="0"'
+                    bits = 'contype="2" conaffinity="1"'
                 else:
-                    bits = 'contype="0" conaffinity="2"'
+                    bits = 'contype="1" conaffinity="1"'
                 out.append(f'{pad}  <geom name="{body}/{g.name}" type="{g.kind}" size="{size}" '
                            f'pos="{_fmt(g.pose[:3, 3])}" quat="{_fmt(quat)}" rgba="{_fmt(g.rgba)}" '
                            f'{bits} mass="0" group="{1 if g.rgba[3] < 1 else 0}"/>')
@@ -612,6 +619,10 @@ class RobotDescription:
         out.append(f'    <camera name="overview" mode="targetbody" target="link_3" '
                    f'pos="{_fmt(np.array([2.0, -1.7, 1.5]) * reach)}"/>')
         out.append("  </worldbody>")
+        if exclude:
+            out.append("  <contact>")
+            out.extend(f'    <exclude body1="{a}" body2="{b}"/>' for a, b in exclude)
+            out.append("  </contact>")
         out.append("  <actuator>")
         for i, n in enumerate(self.joint_names):
             j = next(jj for jj in self.joints if jj.name == n)
@@ -744,7 +755,9 @@ def build_description(robot: RobotModel | str, *, tool: Tool | npt.ArrayLike | N
         if i == 0:
             geoms = [_cylinder_along(A + 0.3 * (B - A), axis, 1.2 * r_arm, 0.4 * rb.dh_d[0], _GREY, "turret")]
         if np.linalg.norm(B - A) > 1e-6:
-            geoms.append(_cylinder_between(A, B, r, _ORANGE, "segment_d"))
+            # link_1 starts on top of the pedestal (it cannot touch the floor)
+            A0 = A + 0.25 * (B - A) if i == 0 else A
+            geoms.append(_cylinder_between(A0, B, r, _ORANGE, "segment_d"))
         if np.linalg.norm(C - B) > 1e-6:
             geoms.append(_cylinder_between(B, C, r, _ORANGE, "segment_a"))
         if i == 5:

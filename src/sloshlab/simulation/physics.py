@@ -40,7 +40,7 @@ from sloshlab.simulation._mj import mujoco
 from sloshlab.simulation.description import RobotDescription, build_description
 from sloshlab.simulation.support import DEFAULT_SUPPORT, ContainerSupport
 
-__all__ = ["Contact", "RobotSimulator"]
+__all__ = ["Contact", "RobotSimulator", "spurious_contact_pairs"]
 
 #: Default servo bandwidth [rad/s] at the stretched arm (12 Hz).
 DEFAULT_BANDWIDTH = 2 * np.pi * 12.0
@@ -65,6 +65,57 @@ class Contact:
     distance: float
 
 
+#: A body pair in contact in more than this share of random configurations is treated
+#: as overlapping primitives, not as a collision (MoveIt's "always in collision" rule).
+ALWAYS_IN_CONTACT = 0.9
+
+
+def spurious_contact_pairs(description: RobotDescription, *, n_samples: int = 100,
+                           seed: int = 0) -> list[tuple[str, str]]:
+    """Body pairs whose contacts are artefacts of the primitive geometry.
+
+    The rule of MoveIt's setup assistant: a pair is excluded when it is in contact at the
+    controller zero or at one of the robot's named start configurations (where the real
+    arm touches nothing) or in more than 90 % of random in-limit configurations. Every
+    other contact -- the wrist or the support hitting the base or the forearm, anything
+    hitting the floor -- stays a collision.
+
+    Returns
+    -------
+    list of (str, str)
+        Sorted body-name pairs.
+    """
+    mj = mujoco()
+    m = mj.MjModel.from_xml_string(description.to_mjcf())
+    d = mj.MjData(m)
+    robot = description.robot
+
+    def pairs(q: NDArray[np.float64]) -> set[tuple[str, str]]:
+        d.qpos[:6] = q
+        mj.mj_fwdPosition(m, d)
+        found = set()
+        for c in d.contact[: d.ncon]:
+            a, b = m.body(int(m.geom_bodyid[c.geom1])).name, m.body(int(m.geom_bodyid[c.geom2])).name
+            found.add((min(a, b), max(a, b)))
+        return found
+
+    excluded: set[tuple[str, str]] = set()
+    for q in (np.zeros(6), *robot.start_configurations.values()):
+        excluded |= pairs(np.asarray(q, dtype=np.float64))
+    rng = np.random.default_rng(seed)
+    lo = np.maximum(robot.joint_limits[:, 0], -np.pi)
+    hi = np.minimum(robot.joint_limits[:, 1], np.pi)
+    counts: dict[tuple[str, str], int] = {}
+    for q in rng.uniform(lo, hi, size=(n_samples, 6)):
+        for p in pairs(q):
+            counts[p] = counts.get(p, 0) + 1
+    excluded |= {p for p, c in counts.items() if c > ALWAYS_IN_CONTACT * n_samples}
+    return sorted(excluded)
+
+
+_MODEL_CACHE: dict[tuple[Any, ...], tuple[NDArray[np.float64], NDArray[np.float64], list[tuple[str, str]]]] = {}
+
+
 class RobotSimulator:
     """A MuJoCo arm with tool and support, in kinematic or position-actuated mode.
 
@@ -83,6 +134,11 @@ class RobotSimulator:
     feedforward : {"torque", "velocity", "none"}, optional
         ``"torque"`` (default): velocity and inverse-dynamics torque feed-forward;
         ``"velocity"``: velocity only; ``"none"``: a plain PD servo on the position.
+
+    Attributes
+    ----------
+    excluded_pairs : list of (str, str)
+        Body pairs whose contacts are ignored (:func:`spurious_contact_pairs`).
 
     Notes
     -----
@@ -107,10 +163,16 @@ class RobotSimulator:
             raise ConfigError(msg)
         rb = get_robot(robot) if isinstance(robot, str) else robot
         self._desc = build_description(rb, tool=tool, support=support)
-        kp, kv = self._desc.servo_gains(bandwidth=bandwidth)
+        key = (rb.name, rb.dh_d.tobytes(), rb.dh_a.tobytes(), rb.dh_alpha.tobytes(),
+               self._desc.tool.tobytes(), support, float(bandwidth))
+        if key not in _MODEL_CACHE:  # gains and contact exclusions depend only on these
+            _MODEL_CACHE[key] = (*self._desc.servo_gains(bandwidth=bandwidth),
+                                 spurious_contact_pairs(self._desc))
+        kp, kv, excluded = _MODEL_CACHE[key]
         mj = mujoco()
         self._mj = mj
-        xml = self._desc.to_mjcf(timestep=timestep, kp=kp, kv=kv)
+        self.excluded_pairs = list(excluded)
+        xml = self._desc.to_mjcf(timestep=timestep, kp=kp, kv=kv, exclude=self.excluded_pairs)
         try:
             self._model = mj.MjModel.from_xml_string(xml)
         except ValueError as err:  # pragma: no cover - a generator bug

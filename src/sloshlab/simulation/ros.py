@@ -24,6 +24,12 @@ publishes the state. In actuated mode the velocity feed-forward is the differenc
 last two commands over their arrival interval (what a drive does with a position
 stream); commands outside the joint limits, of the wrong length or not finite are
 dropped and counted in :attr:`SimulatedRobotNode.rejected`.
+
+On the driver topic the node also raises the thesis driver's jump alarm: a command
+further from the previous one than ``v_max`` allows within the gap (at least one cycle,
+with a 50 % margin) latches :attr:`SimulatedRobotNode.fault`; the arm then holds its
+position and ignores commands until :meth:`SimulatedRobotNode.reset_fault`. (The
+controller topic, like Gazebo's position controller, only checks the limits.)
 """
 
 from __future__ import annotations
@@ -116,6 +122,7 @@ class SimulatedRobotNode:
         self._last_new = 0.0
         self.commands_received = 0
         self.rejected = 0
+        self.fault = ""
         self.cycles = 0
         self.max_lateness = 0.0
         self._hist_t: list[float] = []
@@ -154,20 +161,37 @@ class SimulatedRobotNode:
         except Exception:  # a state naming other joints: not for us
             self.rejected += 1
             return
-        self.command(q, state.received or time.monotonic())
+        self.command(q, state.received or time.monotonic(), driver=True)
 
     def _on_array(self, q: NDArray[np.float64], received: float) -> None:
         self.command(q, received)
 
-    def command(self, q: npt.ArrayLike, received: float | None = None) -> bool:
-        """Take a position command [rad] (what the subscribers call); False if dropped."""
+    def command(self, q: npt.ArrayLike, received: float | None = None, *, driver: bool = False) -> bool:
+        """Take a position command [rad] (what the subscribers call); False if dropped.
+
+        ``driver=True`` applies the driver's jump alarm (see the module notes).
+        """
         arr = np.asarray(q, dtype=np.float64)
         lim = self.robot.joint_limits
-        if (arr.shape != (6,) or not np.isfinite(arr).all()
+        if (self.fault or arr.shape != (6,) or not np.isfinite(arr).all()
                 or (arr < lim[:, 0] - 1e-9).any() or (arr > lim[:, 1] + 1e-9).any()):
             self.rejected += 1
             return False
         now = time.monotonic() if received is None else float(received)
+        if driver:
+            gap = max(now - self._cmd_t, self.period) if self.commands_received else self.period
+            step = np.abs(arr - self._cmd)
+            allowed = 1.5 * self.robot.velocity_limits * gap + 1e-6
+            if (step > allowed).any():
+                j = int(np.argmax(step / allowed))
+                with self._lock:
+                    self.fault = (f"jump alarm: joint {j + 1} commanded {step[j]:.4f} rad away from the "
+                                  f"previous command within {gap * 1e3:.1f} ms (v_max allows "
+                                  f"{self.robot.velocity_limits[j] * gap:.4f} rad)")
+                    self._cmd_prev, self._cmd = self._cmd, self._sim.q  # hold where the arm is
+                    self._new = True
+                self.rejected += 1
+                return False
         with self._lock:
             self._cmd_prev, self._cmd_prev_t = self._cmd, self._cmd_t
             self._cmd, self._cmd_t = arr, now
@@ -245,6 +269,13 @@ class SimulatedRobotNode:
         n = min(len(self._hist_t), len(self._hist_cmd), len(self._hist_q))
         return (np.array(self._hist_t[:n]), np.array(self._hist_cmd[:n]).reshape(n, 6),
                 np.array(self._hist_q[:n]).reshape(n, 6))
+
+    def reset_fault(self) -> None:
+        """Clear a latched driver fault; the arm holds its position until new commands."""
+        with self._lock:
+            self.fault = ""
+            self._cmd = self._cmd_prev = self._sim.q
+            self._cmd_t = time.monotonic()
 
     @property
     def q(self) -> NDArray[np.float64]:

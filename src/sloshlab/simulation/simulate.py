@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Literal
 
 import numpy as np
@@ -127,8 +128,9 @@ class SimulationRun:
         frame [m], from the simulator.
     tracking : TrackingError
     contacts : list of (float, Contact)
-        Every sample time at which the support, container or cameras touched the arm
-        or the floor, with the contact (empty for a clean run).
+        Every sample time with a collision -- the arm with itself, the support,
+        container or cameras with the arm, anything with the floor -- and the contact
+        (empty for a clean run; see :func:`~sloshlab.simulation.physics.spurious_contact_pairs`).
     frames : dict of str to ndarray, shape (n_frames, height, width, 3)
         Rendered camera frames (RGB uint8) when ``render=True``; else empty.
     frame_t : ndarray, shape (n_frames,)
@@ -158,7 +160,7 @@ class SimulationRun:
 
     @property
     def collided(self) -> bool:
-        """True if the support, container or a camera touched the arm or the floor."""
+        """True if anything collided (see :attr:`contacts`)."""
         return bool(self.contacts)
 
     def summary(self) -> str:
@@ -170,7 +172,7 @@ class SimulationRun:
             lines.append(f"COLLISION: {len(self.contacts)} samples with contacts, first at "
                          f"t = {t0:.3f} s between {c.geom1} and {c.geom2}")
         else:
-            lines.append("no collision of the support, container or cameras")
+            lines.append("no collision (arm, support, container, cameras, floor)")
         return "\n".join(lines)
 
 
@@ -213,6 +215,7 @@ def simulate_joint_trajectory(
     height: int = 360,
     cameras: Sequence[str] | None = None,
     on_frame: Callable[[float, dict[str, NDArray[np.uint8]]], None] | None = None,
+    video: str | Path | None = None,
     bandwidth: float = DEFAULT_BANDWIDTH,
     feedforward: Feedforward = "torque",
     check_contacts: bool = True,
@@ -249,12 +252,15 @@ def simulate_joint_trajectory(
     on_frame : callable, optional
         ``on_frame(t, {camera: image})`` for every rendered frame, e.g. to stream the
         frames into a video without keeping them (see :func:`sloshlab.simulation.video`).
+    video : str or Path, optional
+        Write the rendered camera views side by side into this MP4 (H.264, ``fps``)
+        without keeping the frames in memory.
     bandwidth : float, optional
         Servo bandwidth [rad/s] (actuated mode).
     feedforward : {"torque", "velocity", "none"}, optional
         Feed-forward of the servos (actuated mode), see :class:`RobotSimulator`.
     check_contacts : bool, optional
-        Run collision detection and report support contacts (default True).
+        Run collision detection and report collisions (default True).
 
     Returns
     -------
@@ -280,6 +286,18 @@ def simulate_joint_trajectory(
         raise ShapeError(msg)
     ta = check_finite(t, name="time")
     _check_time(ta, qc.shape[0])
+    preview = None
+    if video is not None:
+        from sloshlab.simulation.video import PreviewVideo
+
+        preview = PreviewVideo(video, fps=fps)
+        user_cb = on_frame
+
+        def on_frame(tk: float, imgs: dict[str, NDArray[np.uint8]]) -> None:
+            preview.add(imgs)
+            if user_cb is not None:
+                user_cb(tk, imgs)
+
     if (render or on_frame is not None) and not (np.isfinite(fps) and fps > 0):
         msg = f"fps must be > 0, got {fps!r}"
         raise ConfigError(msg)
@@ -345,6 +363,8 @@ def simulate_joint_trajectory(
         finally:
             if rig is not None:
                 rig.close()
+            if preview is not None:
+                preview.close()
         poses[:, 3] = (0.0, 0.0, 0.0, 1.0)
         poses[:, 3, :3] = 0.0
         track = tracking_error(sim.robot, qc, q_out, tool=sim.description.tool)

@@ -157,6 +157,15 @@ class Container:
         Nonlinear spring constant alpha_hat of the NL SMD models (code default 0.58).
     w : float, optional
         Nonlinear spring exponent (code default 2): ``V = alpha k R^2 (r/R)^(2w)/(2w)``.
+    alpha_normalised : bool, optional
+        True (default, 2025 code): ``alpha`` is dimensionless and the radius is
+        normalised by R. False (older code): ``V = alpha k r^(2w)/(2w)`` with ``alpha`` in
+        ``1/m^(2w-2)`` (negligible for 0.58).
+    hinge : {"consistent", "nmode", "s7"}, optional
+        Pendulum pivot height: ``"consistent"`` (default) puts it ``l_n`` above the
+        mass (so pendulum and SMD agree); ``"nmode"`` = ``h - L_n`` with
+        ``L_n = -2R/(xi sinh(2 xi h/R))`` (lab ``nModeParameters``); ``"s7"`` = ``h - L_n``
+        with ``L_n = -2R/(xi sinh(xi h/R))`` (draft S7 eq. 4).
     drag : float or None, optional
         Liquid yaw drag constant k [N m s] of the P1/Lk/NLk models. None gives the
         lab scripts' value 0.1 (the liquid follows the container within ~7 ms); the
@@ -186,13 +195,17 @@ class Container:
     mass_height: MassHeight | float = "potential"
     alpha: float = 0.58
     w: float = 2.0
+    alpha_normalised: bool = True
+    hinge: Literal["consistent", "nmode", "s7"] = "consistent"
     drag: float | None = None
     _cache: dict[str, object] = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         for name in ("radius", "fill_height", "rho", "mu", "g"):
             value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+            if not (
+                isinstance(value, int | float) and math.isfinite(value) and value > 0
+            ):
                 msg = f"Container.{name} must be a finite number > 0, got {value!r}"
                 raise ConfigError(msg)
         if not (isinstance(self.n_modes, int) and 1 <= self.n_modes <= 50):
@@ -207,7 +220,9 @@ class Container:
             msg = f"Container.zeta must be < 1 (underdamped sloshing), got {self.zeta}"
             raise ConfigError(msg)
         if self.damping not in ("ibrahim", "thesis"):
-            msg = f"Container.damping must be 'ibrahim' or 'thesis', got {self.damping!r}"
+            msg = (
+                f"Container.damping must be 'ibrahim' or 'thesis', got {self.damping!r}"
+            )
             raise ConfigError(msg)
         if isinstance(self.mass_height, str):
             if self.mass_height not in ("potential", "abramson"):
@@ -221,6 +236,9 @@ class Container:
             raise ConfigError(msg)
         if not (math.isfinite(self.alpha) and self.alpha >= 0):
             msg = f"Container.alpha must be >= 0, got {self.alpha!r}"
+            raise ConfigError(msg)
+        if self.hinge not in ("consistent", "nmode", "s7"):
+            msg = f"Container.hinge must be 'consistent', 'nmode' or 's7', got {self.hinge!r}"
             raise ConfigError(msg)
         if not (math.isfinite(self.w) and self.w >= 1):
             msg = f"Container.w must be >= 1, got {self.w!r}"
@@ -258,7 +276,9 @@ class Container:
         a = xi * h / R
         base = 0.92 * math.sqrt(self.nu / math.sqrt(self.g * R**3))
         if self.damping == "ibrahim":
-            return base * (1.0 + 0.318 / math.sinh(a) * (1.0 + (1.0 - h / R) / math.cosh(a)))
+            return base * (
+                1.0 + 0.318 / math.sinh(a) * (1.0 + (1.0 - h / R) / math.cosh(a))
+            )
         return base * (1.0 + 0.318 / math.sinh(a) * (1.0 - h / R) / math.cosh(a))
 
     @property
@@ -297,8 +317,16 @@ class Container:
                 mass_height = h - R / xi * th
         else:
             mass_height = (
-                float(self.mass_height) if n == 1 else h - 2.0 * R / xi * math.tanh(a / 2.0)
+                float(self.mass_height)
+                if n == 1
+                else h - 2.0 * R / xi * math.tanh(a / 2.0)
             )
+        if self.hinge == "consistent":
+            pivot_height = mass_height + length
+        elif self.hinge == "nmode":
+            pivot_height = h + 2.0 * R / (xi * math.sinh(2.0 * a))
+        else:
+            pivot_height = h + 2.0 * R / (xi * math.sinh(a))
         return ModeParameters(
             n=n,
             xi=xi,
@@ -312,5 +340,5 @@ class Container:
             gamma_nl=xi**2 * h * mass / (m_f * R),
             k_pend=2.0 * R / (xi**2 - 1.0),
             mass_height=mass_height,
-            pivot_height=mass_height + length,
+            pivot_height=pivot_height,
         )

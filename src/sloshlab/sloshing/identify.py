@@ -117,7 +117,9 @@ def identify_decay(
     # initial decay rate from the envelope of per-period maxima
     period = int(round(1.0 / (f0 * dt)))
     n_per = yc.size // period
-    peaks = np.array([np.abs(yc[i * period:(i + 1) * period]).max() for i in range(n_per)])
+    peaks = np.array(
+        [np.abs(yc[i * period : (i + 1) * period]).max() for i in range(n_per)]
+    )
     tp = (np.arange(n_per) + 0.5) * period * dt
     good = peaks > 0
     sigma0 = 0.1
@@ -131,7 +133,9 @@ def identify_decay(
 
     best = None
     for ph in np.linspace(-math.pi, math.pi, 8, endpoint=False):
-        res = least_squares(lambda x: model(x) - y, [a0, sigma0, wd0, ph, float(y.mean())])
+        res = least_squares(
+            lambda x: model(x) - y, [a0, sigma0, wd0, ph, float(y.mean())]
+        )
         if best is None or res.cost < best.cost:
             best = res
     assert best is not None
@@ -141,5 +145,10 @@ def identify_decay(
     a, s, wd, _, _ = best.x
     wd = abs(wd)
     w = math.sqrt(wd**2 + s**2)
-    return DecayFit(omega=float(w), zeta=float(s / w), omega_d=float(wd), amplitude=float(abs(a)),
-                    rms_residual=float(np.sqrt(np.mean(best.fun**2))))
+    return DecayFit(
+        omega=float(w),
+        zeta=float(s / w),
+        omega_d=float(wd),
+        amplitude=float(abs(a)),
+        rms_residual=float(np.sqrt(np.mean(best.fun**2))),
+    )

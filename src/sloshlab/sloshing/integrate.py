@@ -33,7 +33,9 @@ def _drop_stale_cache() -> None:
         if not index:
             return
         built = min(p.stat().st_mtime for p in index)
-        sources = [here / "models" / n for n in ("smd.py", "pendulum.py", "multimode.py")]
+        sources = [
+            here / "models" / n for n in ("smd.py", "pendulum.py", "multimode.py")
+        ]
         if max(p.stat().st_mtime for p in sources) > built:
             for p in [*index, *cache.glob("integrate.*.nbc")]:
                 p.unlink(missing_ok=True)
@@ -53,9 +55,11 @@ from sloshlab.sloshing.models.pendulum import (  # noqa: E402
     rhs_pend_zy,
 )
 from sloshlab.sloshing.models.smd import rhs_smd_schoen, rhs_smd_tilt  # noqa: E402
+from sloshlab.sloshing.motion import ContainerMotion  # noqa: E402
 
 __all__ = [
     "MODEL_IDS",
+    "fill_inputs",
     "midpoint_inputs",
     "rhs",
     "rk4_batch",
@@ -74,9 +78,15 @@ MODEL_IDS = {
 }
 
 
-@njit(cache=True, inline="always")
-def rhs(model_id: int, t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
-        out: np.ndarray) -> None:
+@njit(cache=True, error_model="numpy", inline="always")
+def rhs(
+    model_id: int,
+    t: float,
+    x: np.ndarray,
+    u: np.ndarray,
+    p: np.ndarray,
+    out: np.ndarray,
+) -> None:
     """Dispatch to the right-hand side ``model_id`` (see :data:`MODEL_IDS`)."""
     if model_id == 0:
         rhs_smd_schoen(t, x, u, p, out)
@@ -99,15 +109,26 @@ def midpoint_inputs(U: NDArray[np.float64]) -> NDArray[np.float64]:
     mid = 0.5 * (U[..., 1:, :] + U[..., :-1, :])
     if U.shape[-2] >= 4:
         mid[..., 1:-1, :] = (
-            -U[..., :-3, :] + 9.0 * U[..., 1:-2, :] + 9.0 * U[..., 2:-1, :] - U[..., 3:, :]
+            -U[..., :-3, :]
+            + 9.0 * U[..., 1:-2, :]
+            + 9.0 * U[..., 2:-1, :]
+            - U[..., 3:, :]
         ) / 16.0
     return mid
 
 
-@njit(cache=True)
-def _rk4_one(model_id: int, t0: float, dt: float, U: np.ndarray,
-             x0: np.ndarray, p: np.ndarray, out: np.ndarray, n_check: int,
-             limit: float) -> int:
+@njit(cache=True, error_model="numpy")
+def _rk4_one(
+    model_id: int,
+    t0: float,
+    dt: float,
+    U: np.ndarray,
+    x0: np.ndarray,
+    p: np.ndarray,
+    out: np.ndarray,
+    n_check: int,
+    limit: float,
+) -> int:
     n = x0.shape[0]
     n_steps = U.shape[0]
     k1 = np.empty(n)
@@ -124,7 +145,9 @@ def _rk4_one(model_id: int, t0: float, dt: float, U: np.ndarray,
         t = t0 + i * dt
         if 0 < i < n_steps - 2:
             for j in range(n_in):
-                um[j] = (9.0 * (U[i, j] + U[i + 1, j]) - U[i - 1, j] - U[i + 2, j]) / 16.0
+                um[j] = (
+                    9.0 * (U[i, j] + U[i + 1, j]) - U[i - 1, j] - U[i + 2, j]
+                ) / 16.0
         else:
             for j in range(n_in):
                 um[j] = 0.5 * (U[i, j] + U[i + 1, j])
@@ -152,32 +175,98 @@ def _rk4_one(model_id: int, t0: float, dt: float, U: np.ndarray,
     return -1
 
 
-@njit(cache=True, parallel=True)
-def _rk4_many(model_id: int, t0: float, dt: float, U: np.ndarray,
-              X0: np.ndarray, P: np.ndarray, out: np.ndarray, n_check: int,
-              limit: float, fail: np.ndarray) -> None:
+@njit(cache=True, error_model="numpy", parallel=True)
+def _rk4_many(
+    model_id: int,
+    t0: float,
+    dt: float,
+    U: np.ndarray,
+    X0: np.ndarray,
+    P: np.ndarray,
+    out: np.ndarray,
+    n_check: int,
+    limit: float,
+    fail: np.ndarray,
+) -> None:
     n_batch = out.shape[0]
     bu = U.shape[0]
     bp = P.shape[0]
     for b in prange(n_batch):
         iu = np.int64(b) % np.int64(bu)
         ip = np.int64(b) % np.int64(bp)
-        fail[b] = _rk4_one(model_id, t0, dt, U[iu], X0[b], P[ip], out[b],
-                           n_check, limit)
+        fail[b] = _rk4_one(
+            model_id, t0, dt, U[iu], X0[b], P[ip], out[b], n_check, limit
+        )
 
 
-@njit(cache=True)
-def _rk4_serial(model_id: int, t0: float, dt: float, U: np.ndarray,
-                X0: np.ndarray, P: np.ndarray, out: np.ndarray, n_check: int,
-                limit: float, fail: np.ndarray) -> None:
+@njit(cache=True, error_model="numpy")
+def _rk4_serial(
+    model_id: int,
+    t0: float,
+    dt: float,
+    U: np.ndarray,
+    X0: np.ndarray,
+    P: np.ndarray,
+    out: np.ndarray,
+    n_check: int,
+    limit: float,
+    fail: np.ndarray,
+) -> None:
     B = out.shape[0]
     bu = U.shape[0]
     bp = P.shape[0]
     for b in range(B):
         iu = min(b, bu - 1)
         ip = min(b, bp - 1)
-        fail[b] = _rk4_one(model_id, t0, dt, U[iu], X0[b], P[ip], out[b],
-                           n_check, limit)
+        fail[b] = _rk4_one(
+            model_id, t0, dt, U[iu], X0[b], P[ip], out[b], n_check, limit
+        )
+
+
+@njit(cache=True, error_model="numpy")
+def _fill_inputs(
+    acc: np.ndarray,
+    yaw: np.ndarray,
+    yaw_rate: np.ndarray,
+    yaw_acc: np.ndarray,
+    tilt: np.ndarray,
+    tilt_rate: np.ndarray,
+    tilt_acc: np.ndarray,
+    nx: float,
+    ny: float,
+    out: np.ndarray,
+) -> None:
+    for i in range(out.shape[0]):
+        out[i, 0] = ny * acc[i, 0] - nx * acc[i, 1]
+        out[i, 1] = nx * acc[i, 0] + ny * acc[i, 1]
+        out[i, 2] = acc[i, 2]
+        out[i, 3] = yaw[i]
+        out[i, 4] = yaw_rate[i]
+        out[i, 5] = yaw_acc[i]
+        out[i, 6] = tilt[i]
+        out[i, 7] = tilt_rate[i]
+        out[i, 8] = tilt_acc[i]
+        out[i, 9] = np.cos(yaw[i])
+        out[i, 10] = np.sin(yaw[i])
+        out[i, 11] = np.cos(tilt[i])
+        out[i, 12] = np.sin(tilt[i])
+
+
+def fill_inputs(motion: ContainerMotion, out: NDArray[np.float64]) -> None:
+    """Write ``motion.model_inputs()`` into ``out`` (shape (n_steps, 13)), compiled."""
+    a = np.ascontiguousarray
+    _fill_inputs(
+        a(motion.acc),
+        a(motion.yaw),
+        a(motion.yaw_rate),
+        a(motion.yaw_acc),
+        a(motion.tilt),
+        a(motion.tilt_rate),
+        a(motion.tilt_acc),
+        float(motion.tilt_axis[0]),
+        float(motion.tilt_axis[1]),
+        out,
+    )
 
 
 def rk4_batch(
@@ -223,8 +312,18 @@ def rk4_batch(
     out = np.zeros((B, U.shape[1], X0.shape[1]))
     fail = np.full(B, -1, dtype=np.int64)
     runner = _rk4_many if B >= 8 else _rk4_serial
-    runner(int(model_id), float(t0), float(dt), U, X0, P, out, int(n_check),
-           float(limit), fail)
+    runner(
+        int(model_id),
+        float(t0),
+        float(dt),
+        U,
+        X0,
+        P,
+        out,
+        int(n_check),
+        float(limit),
+        fail,
+    )
     return out, fail
 
 
@@ -256,8 +355,15 @@ def solve_adaptive(
         rhs(mid, tt, x, spline(tt), p, out)
         return out.copy()
 
-    sol = solve_ivp(fun, (float(t[0]), float(t[-1])), x0, method=method, t_eval=t,
-                    rtol=rtol, atol=atol)
+    sol = solve_ivp(
+        fun,
+        (float(t[0]), float(t[-1])),
+        x0,
+        method=method,
+        t_eval=t,
+        rtol=rtol,
+        atol=atol,
+    )
     y = sol.y.T if sol.success else np.full((t.shape[0], x0.shape[0]), np.nan)
     if sol.success and y.shape[0] != t.shape[0]:
         return y, False, "solver stopped early"

@@ -93,7 +93,9 @@ class ContainerMotion:
         n = self.tilt_axis
         return float(np.arctan2(-n[0], n[1]))
 
-    def model_inputs(self, out: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+    def model_inputs(
+        self, out: NDArray[np.float64] | None = None
+    ) -> NDArray[np.float64]:
         """Stack the inputs of the model right-hand sides, shape ``(n_steps, 13)``.
 
         Columns: ``ax, ay, az`` in the model frame (``y_m`` = tilt axis, ``z`` up,
@@ -127,7 +129,11 @@ class ContainerMotion:
         t_add = self.t[-1] + self.dt * np.arange(1, n_add + 1)
 
         def ext(a: NDArray[np.float64], hold: bool) -> NDArray[np.float64]:
-            tail = np.repeat(a[-1:], n_add, axis=0) if hold else np.zeros((n_add, *a.shape[1:]))
+            tail = (
+                np.repeat(a[-1:], n_add, axis=0)
+                if hold
+                else np.zeros((n_add, *a.shape[1:]))
+            )
             return np.concatenate([a, tail])
 
         return ContainerMotion(
@@ -140,7 +146,9 @@ class ContainerMotion:
             tilt_rate=ext(self.tilt_rate, False),
             tilt_acc=ext(self.tilt_acc, False),
             tilt_axis=self.tilt_axis,
-            orientation=None if self.orientation is None else ext(self.orientation, True),
+            orientation=None
+            if self.orientation is None
+            else ext(self.orientation, True),
         )
 
 
@@ -329,8 +337,16 @@ def motion_from_ee(
     tilt = np.unwrap(np.arctan2(a @ x_m, a @ z))
     tilt_rate, tilt_acc = _derivatives(tilt, dt, window, polyorder)
     return ContainerMotion(
-        t=tt, acc=acc, yaw=yaw, yaw_rate=yaw_rate, yaw_acc=yaw_acc, tilt=tilt,
-        tilt_rate=tilt_rate, tilt_acc=tilt_acc, tilt_axis=axis, orientation=R.copy(),
+        t=tt,
+        acc=acc,
+        yaw=yaw,
+        yaw_rate=yaw_rate,
+        yaw_acc=yaw_acc,
+        tilt=tilt,
+        tilt_rate=tilt_rate,
+        tilt_acc=tilt_acc,
+        tilt_axis=axis,
+        orientation=R.copy(),
     )
 
 

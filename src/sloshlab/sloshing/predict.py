@@ -91,15 +91,33 @@ MODEL_NAMES: tuple[str, ...] = tuple(_SPECS)
 _STATE_NAMES = {
     "smd_schoen": ("x", "y", "x_dot", "y_dot", "theta_l", "theta_l_dot"),
     "smd_tilt": ("x", "y", "x_dot", "y_dot"),
-    "pend_yx_schoen": ("phi_y", "phi_x", "phi_y_dot", "phi_x_dot", "theta_l",
-                       "theta_l_dot"),
+    "pend_yx_schoen": (
+        "phi_y",
+        "phi_x",
+        "phi_y_dot",
+        "phi_x_dot",
+        "theta_l",
+        "theta_l_dot",
+    ),
     "pend_yx_tilt": ("phi_y", "phi_x", "phi_y_dot", "phi_x_dot"),
     "pend_planar": ("theta", "theta_dot"),
     "pend_zy": ("theta", "phi", "theta_dot", "phi_dot"),
 }
 
-_OPTIONS = {"method", "rtol", "atol", "height", "extend", "centre_height", "pivot",
-            "dx", "n_modes", "x0", "ignore_errors", "linear"}
+_OPTIONS = {
+    "method",
+    "rtol",
+    "atol",
+    "height",
+    "extend",
+    "centre_height",
+    "pivot",
+    "dx",
+    "n_modes",
+    "x0",
+    "ignore_errors",
+    "linear",
+}
 
 
 @dataclass(frozen=True, slots=True)
@@ -166,7 +184,9 @@ def _check_options(options: dict[str, Any]) -> None:
         raise TypeError(msg)
 
 
-def _params(spec: _Spec, c: Container, opts: dict[str, Any]) -> tuple[NDArray[np.float64], float]:
+def _params(
+    spec: _Spec, c: Container, opts: dict[str, Any]
+) -> tuple[NDArray[np.float64], float]:
     """Parameter vector and the largest model frequency [rad/s]."""
     centre = float(opts.get("centre_height", 0.0))
     if spec.rhs == "multimode":
@@ -180,7 +200,12 @@ def _params(spec: _Spec, c: Container, opts: dict[str, Any]) -> tuple[NDArray[np
         p[0] = n_modes
         p[1] = c.g
         for i, m in enumerate(modes):
-            p[2 + 4 * i: 6 + 4 * i] = (m.omega, m.zeta, m.mass_height - centre, m.gamma_nl)
+            p[2 + 4 * i : 6 + 4 * i] = (
+                m.omega,
+                m.zeta,
+                m.mass_height - centre,
+                m.gamma_nl,
+            )
         return p, max(m.omega for m in modes)
     m = c.mode(1)
     p = np.zeros(12)
@@ -188,7 +213,7 @@ def _params(spec: _Spec, c: Container, opts: dict[str, Any]) -> tuple[NDArray[np
     p[1] = m.zeta
     p[2] = c.g
     p[3] = m.length
-    p[4] = c.alpha / c.radius ** (2.0 * c.w - 2.0)
+    p[4] = c.alpha / c.radius ** (2.0 * c.w - 2.0) if c.alpha_normalised else c.alpha
     p[5] = c.w
     pivot = opts.get("pivot", "geometric")
     if pivot not in ("geometric", "centred"):
@@ -200,7 +225,9 @@ def _params(spec: _Spec, c: Container, opts: dict[str, Any]) -> tuple[NDArray[np
         p[6] = 0.0
     p[7] = c.drag_value / c.inertia
     p[8] = spec.yaw_mode
-    nonlinear = spec.nonlinear if opts.get("linear") is None else not bool(opts["linear"])
+    nonlinear = (
+        spec.nonlinear if opts.get("linear") is None else not bool(opts["linear"])
+    )
     p[9] = 1.0 if nonlinear else 0.0
     p[10] = float(opts.get("dx", 0.0))
     w_max = m.omega
@@ -226,8 +253,13 @@ def _wrap(a: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def _outputs(
-    spec: _Spec, c: Container, p: NDArray[np.float64], X: NDArray[np.float64],
-    U: NDArray[np.float64], motion_azimuth: float | NDArray[np.float64], height: str,
+    spec: _Spec,
+    c: Container,
+    p: NDArray[np.float64],
+    X: NDArray[np.float64],
+    U: NDArray[np.float64],
+    motion_azimuth: float | NDArray[np.float64],
+    height: str,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], dict[str, NDArray[np.float64]]]:
     R = c.radius
     m = c.mode(1)
@@ -240,7 +272,11 @@ def _outputs(
         eta = gam * np.hypot(X[..., 0], X[..., 1])
         az = np.arctan2(X[..., 1], X[..., 0])
         if spec.rhs == "smd_schoen":
-            thl = X[..., 4] if spec.yaw_mode == 1 else (U[..., 3] if spec.yaw_mode == 2 else 0.0)
+            thl = (
+                X[..., 4]
+                if spec.yaw_mode == 1
+                else (U[..., 3] if spec.yaw_mode == 2 else 0.0)
+            )
             az = az + thl
     elif spec.rhs in ("pend_yx_schoen", "pend_yx_tilt"):
         cy, sy = np.cos(X[..., 0]), np.sin(X[..., 0])
@@ -256,7 +292,11 @@ def _outputs(
             raise ConfigError(msg)
         az = np.arctan2(sx, sy * cx)
         if spec.rhs == "pend_yx_schoen":
-            thl = X[..., 4] if spec.yaw_mode == 1 else (U[..., 3] if spec.yaw_mode == 2 else 0.0)
+            thl = (
+                X[..., 4]
+                if spec.yaw_mode == 1
+                else (U[..., 3] if spec.yaw_mode == 2 else 0.0)
+            )
             az = az + thl
     elif spec.rhs == "pend_planar":
         eta = R * np.abs(np.tan(X[..., 0]))
@@ -267,8 +307,8 @@ def _outputs(
     else:
         n = int(p[0])
         gams = p[5::4][:n]
-        ax_ = X[..., 0: 2 * n: 2] @ gams
-        ay_ = X[..., 1: 2 * n: 2] @ gams
+        ax_ = X[..., 0 : 2 * n : 2] @ gams
+        ay_ = X[..., 1 : 2 * n : 2] @ gams
         eta = np.hypot(ax_, ay_)
         az = np.arctan2(ay_, ax_)
         extra["eta_mode1"] = gams[0] * np.hypot(X[..., 0], X[..., 1])
@@ -292,7 +332,9 @@ def _prepare(motion: ContainerMotion, extend: float) -> ContainerMotion:
     if extend < 0 or not math.isfinite(extend):
         msg = f"extend must be a finite duration >= 0 [s], got {extend}"
         raise ConfigError(msg)
-    return motion.extended(motion.t[-1] - motion.t[0] + extend) if extend > 0 else motion
+    return (
+        motion.extended(motion.t[-1] - motion.t[0] + extend) if extend > 0 else motion
+    )
 
 
 def _check_sampling(model: str, w_max: float, dt: float) -> None:
@@ -417,13 +459,17 @@ def predict_batch(
         msg = "all containers of a batch must give the same number of model states"
         raise ConfigError(msg)
     same_grid = all(
-        m.n_steps == ms[0].n_steps and abs(m.dt - ms[0].dt) < 1e-12 * ms[0].dt
-        and m.t[0] == ms[0].t[0] for m in ms
+        m.n_steps == ms[0].n_steps
+        and abs(m.dt - ms[0].dt) < 1e-12 * ms[0].dt
+        and m.t[0] == ms[0].t[0]
+        for m in ms
     )
     if same_grid:
+        from sloshlab.sloshing.integrate import fill_inputs
+
         U_all = np.empty((len(ms), ms[0].n_steps, 13))
         for i, m in enumerate(ms):
-            m.model_inputs(out=U_all[i])
+            fill_inputs(m, U_all[i])
         inputs = list(U_all)
     else:
         inputs = [m.model_inputs() for m in ms]
@@ -436,21 +482,38 @@ def predict_batch(
     fails: list[int] = []
     messages: list[str] = []
     if method == "rk4":
-        for (_, w_max), m in zip(params * (B // len(params)), ms * (B // len(ms)), strict=True):
+        for (_, w_max), m in zip(
+            params * (B // len(params)), ms * (B // len(ms)), strict=True
+        ):
             _check_sampling(model, w_max, m.dt)
         P = np.stack([p for p, _ in params])
         if same_grid:
-            X_all, fail = rk4_batch(mid, ms[0].t[0], ms[0].dt, U_all, np.tile(x0, (B, 1)), P,
-                                n_check=n_check, limit=limit)
+            X_all, fail = rk4_batch(
+                mid,
+                ms[0].t[0],
+                ms[0].dt,
+                U_all,
+                np.tile(x0, (B, 1)),
+                P,
+                n_check=n_check,
+                limit=limit,
+            )
             states = list(X_all)
             fails = [int(f) for f in fail]
         else:
             for b in range(B):
                 m = ms[b if len(ms) > 1 else 0]
                 u = inputs[b if len(ms) > 1 else 0]
-                X, fail = rk4_batch(mid, m.t[0], m.dt, u[None], x0[None],
-                                    P[b if len(cs) > 1 else 0][None],
-                                    n_check=n_check, limit=limit)
+                X, fail = rk4_batch(
+                    mid,
+                    m.t[0],
+                    m.dt,
+                    u[None],
+                    x0[None],
+                    P[b if len(cs) > 1 else 0][None],
+                    n_check=n_check,
+                    limit=limit,
+                )
                 states.append(X[0])
                 fails.append(int(fail[0]))
         messages = ["" for _ in range(B)]
@@ -463,12 +526,15 @@ def predict_batch(
             u = inputs[b if len(ms) > 1 else 0]
             p = params[b if len(cs) > 1 else 0][0]
             try:
-                X, ok, message = solve_adaptive(mid, m.t, u, x0, p, method=solver,
-                                                rtol=rtol, atol=atol)
+                X, ok, message = solve_adaptive(
+                    mid, m.t, u, x0, p, method=solver, rtol=rtol, atol=atol
+                )
             except ValueError as err:
                 msg = f"solve_ivp refused method {solver!r}: {err}"
                 raise ConfigError(msg) from err
-            bad = ~np.isfinite(X).all(axis=1) | (np.abs(X[:, :n_check]) > limit).any(axis=1)
+            bad = ~np.isfinite(X).all(axis=1) | (np.abs(X[:, :n_check]) > limit).any(
+                axis=1
+            )
             fails.append(int(np.argmax(bad)) if bad.any() else -1)
             if not ok and not bad.any():
                 fails[-1] = 0
@@ -503,8 +569,9 @@ def predict_batch(
     if vectorised:
         azimuth = np.array([m.frame_azimuth for m in ms])[:, None]
         with np.errstate(invalid="ignore"):
-            eta_all, dir_all, extra_all = _outputs(spec, cs[0], params[0][0], X_all, U_all,
-                                                   azimuth, height)
+            eta_all, dir_all, extra_all = _outputs(
+                spec, cs[0], params[0][0], X_all, U_all, azimuth, height
+            )
     for b in range(B):
         m = ms[b if len(ms) > 1 else 0]
         if vectorised:
@@ -516,11 +583,20 @@ def predict_batch(
             p = params[b if len(cs) > 1 else 0][0]
             U = inputs[b if len(ms) > 1 else 0]
             with np.errstate(invalid="ignore"):
-                eta, direction, extra = _outputs(spec, c, p, states[b], U, m.frame_azimuth,
-                                                 height)
+                eta, direction, extra = _outputs(
+                    spec, c, p, states[b], U, m.frame_azimuth, height
+                )
         results.append(
-            SloshResult(t=m.t, eta=eta, direction=direction, states=states[b],
-                        state_names=names, model=model, extra=extra, success=oks[b],
-                        message=msgs[b])
+            SloshResult(
+                t=m.t,
+                eta=eta,
+                direction=direction,
+                states=states[b],
+                state_names=names,
+                model=model,
+                extra=extra,
+                success=oks[b],
+                message=msgs[b],
+            )
         )
     return results

@@ -159,7 +159,7 @@ class CameraIntrinsics:
         """Unit ray directions in the camera frame, shape ``(..., 3)``, for pixels ``(..., 2)``."""
         xy = self.normalize(pixels)
         d = np.concatenate([xy, np.ones((*xy.shape[:-1], 1))], axis=-1)
-        return d / np.linalg.norm(d, axis=-1, keepdims=True)
+        return np.asarray(d / np.linalg.norm(d, axis=-1, keepdims=True), dtype=np.float64)
 
     def project(self, points_cam: npt.ArrayLike) -> NDArray[np.float64]:
         """Project camera-frame points ``(..., 3)`` [m] to pixels ``(..., 2)`` [px].
@@ -433,7 +433,20 @@ def estimate_marker_pose(
     n_seen = 0
     for gray in frames:
         n_seen += 1
-        c = detect_marker(gray, marker_id, detector=det)
+        c = None
+        if found:
+            # search near the last detection first (a crop is ~20x cheaper at 1080p)
+            lo = found[-1].min(axis=0)
+            hi = found[-1].max(axis=0)
+            m = float((hi - lo).max())
+            x0, y0 = (int(max(0, v - m)) for v in lo)
+            x1 = int(min(gray.shape[1], hi[0] + m + 1))
+            y1 = int(min(gray.shape[0], hi[1] + m + 1))
+            c = detect_marker(np.ascontiguousarray(gray[y0:y1, x0:x1]), marker_id, detector=det)
+            if c is not None:
+                c = c + np.array([x0, y0], dtype=np.float64)
+        if c is None:
+            c = detect_marker(gray, marker_id, detector=det)
         if c is not None:
             found.append(c)
     if len(found) < min_frames:

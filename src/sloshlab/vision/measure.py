@@ -22,7 +22,8 @@ the liquid at rest), ``sync: {offset_s: ..., min_zscore: 10, max_offset_s: ...}`
 Pipeline: audio sync -> marker pose of each camera (median corners over the rest frames,
 IPPE_SQUARE) -> crop from the container geometry projected into each camera ->
 HSV thresholds calibrated on the rest frames -> one streaming pass per video (upper edge
-per column, highest pixel) -> the right camera's edges interpolated to the left frame
+per column of the liquid connected to the always-wet bottom of the crop; the thesis
+method uses the largest blob and its highest pixel) -> the right camera's edges interpolated to the left frame
 times (sub-frame alignment) -> plane fit (default) or thesis triangulation -> eta relative
 to the median of the rest frames.
 """
@@ -229,6 +230,7 @@ class _CameraTrack:
     area: NDArray[np.int64]
     thresholds: Any
     fps: float
+    u_cols: NDArray[np.float64]  # full-frame u of each crop column
 
     @property
     def center(self) -> NDArray[np.float64]:
@@ -239,11 +241,19 @@ class _CameraTrack:
         return self.intr.rays(pixels) @ self.cam2container[:3, :3].T
 
 
-def _pixel_rays_container(
-    intr: CameraIntrinsics, cam2container: NDArray[np.float64], roi: tuple[int, int, int, int]
-) -> NDArray[np.float64]:
+def _grid(roi: tuple[int, int, int, int], step: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Full-frame coordinates of the crop pixel centres (columns, rows)."""
     x0, y0, x1, y1 = roi
-    uu, vv = np.meshgrid(np.arange(x0, x1, dtype=float), np.arange(y0, y1, dtype=float))
+    c0 = 0.5 * (step - 1)
+    return (x0 + c0 + step * np.arange((x1 - x0) // step, dtype=float),
+            y0 + c0 + step * np.arange((y1 - y0) // step, dtype=float))
+
+
+def _pixel_rays_container(
+    intr: CameraIntrinsics, cam2container: NDArray[np.float64],
+    roi: tuple[int, int, int, int], step: int,
+) -> NDArray[np.float64]:
+    uu, vv = np.meshgrid(*_grid(roi, step))
     return intr.rays(np.stack([uu, vv], axis=-1)) @ cam2container[:3, :3].T
 
 
@@ -260,7 +270,7 @@ def _segment_z_length(
         lo = np.clip(np.minimum(ta, tb), 0.0, 1.0)
         hi = np.clip(np.maximum(ta, tb), 0.0, 1.0)
     out = seg * np.maximum(hi - lo, 0.0)
-    return np.nan_to_num(out)
+    return np.asarray(np.nan_to_num(out), dtype=np.float64)
 
 
 def _auto_crop(
@@ -302,14 +312,18 @@ def _masks(
     cam2container: NDArray[np.float64],
     roi: tuple[int, int, int, int],
     spec: ContainerSpec,
-) -> tuple[NDArray[np.bool_], NDArray[np.bool_], NDArray[np.bool_]]:
-    """Expected liquid, background and lighting-reference masks at rest (crop coords)."""
+    step: int,
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_], NDArray[np.bool_], NDArray[np.bool_]]:
+    """Expected liquid, background, lighting-reference masks (crop coords) and seed columns.
+
+    Seed columns: those whose bottom crop row is deep in the liquid at rest.
+    """
     from scipy import ndimage
 
     from sloshlab.vision.surface import wall_intersections
 
     R, h = spec.radius, spec.fill_height
-    d = _pixel_rays_container(intr, cam2container, roi)
+    d = _pixel_rays_container(intr, cam2container, roi, step)
     o = cam2container[:3, 3]
     near, far, off = wall_intersections(o, d, R)
     L_rest = _segment_z_length(near, far, 0.0, h)
@@ -325,7 +339,8 @@ def _masks(
     if reference.sum() < 30:
         reference = np.zeros_like(reference)
         reference[:4] = True
-    return liquid, background, reference
+    seeds = (L_rest[-1] > 0.25 * R) & (off[-1] < 0.9)
+    return liquid, background, reference, seeds
 
 
 def _camera_pass(
@@ -333,11 +348,20 @@ def _camera_pass(
     setup: ExperimentSetup,
     thresholds_mode: str,
     progress: bool,
+    largest_blob: bool,
 ) -> _CameraTrack:
     from sloshlab.frames import invert_transforms
-    from sloshlab.vision.cameras import estimate_marker_pose, read_intrinsics, read_marker_pose
-    from sloshlab.vision.segment import THESIS_THRESHOLDS, LiquidSegmenter, calibrate_thresholds
-    from sloshlab.vision.video import iter_gray_frames, iter_roi_frames, probe_video
+    from sloshlab.vision.cameras import (
+        estimate_marker_pose,
+        read_intrinsics,
+        read_marker_pose,
+    )
+    from sloshlab.vision.segment import (
+        THESIS_THRESHOLDS,
+        LiquidSegmenter,
+        calibrate_thresholds,
+    )
+    from sloshlab.vision.video import RoiConverter, frame_gray, iter_frames, probe_video
 
     intr = read_intrinsics(cam.intrinsics)
     info = probe_video(cam.video)
@@ -348,11 +372,20 @@ def _camera_pass(
         )
         raise DataFileError(msg)
     n_rest = setup.rest_frames
+    frames = iter_frames(cam.video)  # a generator: closed in the finally below
+    head: list[tuple[float, Any]] = []
+    for item in frames:
+        head.append(item)
+        if len(head) >= n_rest:
+            break
+    if len(head) < n_rest:
+        msg = f"{cam.video} has only {len(head)} frames; need more than {n_rest}"
+        raise DataFileError(msg)
     if cam.extrinsics is not None:
         pose = read_marker_pose(cam.extrinsics)
     else:
         pose = estimate_marker_pose(
-            (g for _, g in iter_gray_frames(cam.video, max_frames=n_rest)),
+            (frame_gray(fr) for _, fr in head),
             intr, dictionary=setup.dictionary, marker_id=setup.marker_id,
             size=setup.marker_size, source=f"{cam.video} (camera {cam.name})",
         )
@@ -369,27 +402,23 @@ def _camera_pass(
     x0, y0, x1, y1 = roi
     x0, y0, x1, y1 = x0 - x0 % 2, y0 - y0 % 2, x1 + x1 % 2, y1 + y1 % 2
     roi = (max(x0, 0), max(y0, 0), min(x1, intr.width), min(y1, intr.height))
-    liquid, background, reference = _masks(intr, cam2container, roi, spec)
-
-    frames = iter_roi_frames(cam.video, roi)
-    buffered: list[tuple[float, NDArray[np.uint8]]] = []
-    for item in frames:
-        buffered.append(item)
-        if len(buffered) >= n_rest:
-            break
-    if len(buffered) < n_rest:
-        msg = f"{cam.video} has only {len(buffered)} frames; need more than {n_rest}"
-        raise DataFileError(msg)
+    # crops wider than 400 px (1080p) are processed on the chroma grid (half resolution)
+    step = 2 if roi[2] - roi[0] >= 400 else 1
+    conv = RoiConverter(roi, half=step == 2)
+    liquid, background, reference, seed_cols = _masks(intr, cam2container, roi, spec, step)
+    rest_rois = [(t, conv(fr)) for t, fr in head]
+    head.clear()
     if thresholds_mode == "thesis":
         thr = THESIS_THRESHOLDS
     else:
         thr = calibrate_thresholds(
-            [b for _, b in buffered], liquid, background, reference,
+            [b for _, b in rest_rois], liquid, background, reference,
             source=f"{cam.video} (camera {cam.name})",
         )
-    seg = LiquidSegmenter(thr, (roi[0], roi[1]), reference)
+    seeds = None if largest_blob else seed_cols
+    seg = LiquidSegmenter(thr, (roi[0], roi[1]), reference, seeds, step=step)
     if thresholds_mode != "thesis":
-        _check_container(seg, buffered[0][1], liquid, background, cam.name)
+        _check_container(seg, rest_rois[0][1], liquid, background, cam.name)
     n_est = info.n_frames or int(info.duration * info.fps) or 0
     bar = _progress(progress, n_est, cam.name)
     ts: list[float] = []
@@ -407,17 +436,19 @@ def _camera_pass(
             bar.update(1)
 
     try:
-        for t, img in buffered:
+        for t, img in rest_rois:
             consume(t, img)
-        buffered.clear()
-        for t, img in frames:
-            consume(t, img)
+        rest_rois.clear()
+        for t, fr in frames:
+            consume(t, conv(fr))
     finally:
+        frames.close()
         if bar is not None:
             bar.close()
     return _CameraTrack(
         cam.name, intr, pose, cam2container, roi, np.array(ts), np.stack(edges),
         np.array(tops, dtype=np.float64), np.array(areas), thr, info.fps,
+        _grid(roi, step)[0],
     )
 
 
@@ -583,7 +614,11 @@ def measure_experiment(
     CalibrationError
         Marker not found, container not found, audio correlation too weak.
     """
-    from sloshlab.vision.surface import fit_planes, peak_from_planes, triangulate_midpoints
+    from sloshlab.vision.surface import (
+        fit_planes,
+        peak_from_planes,
+        triangulate_midpoints,
+    )
     from sloshlab.vision.sync import sync_videos
     from sloshlab.vision.video import probe_video
 
@@ -610,9 +645,10 @@ def measure_experiment(
                         max_offset=setup.max_offset)
         offset, zscore = s.offset, s.zscore
     stage("left camera")
-    L = _camera_pass(setup.left, setup, thresholds, progress)
+    blob = method == "thesis"
+    L = _camera_pass(setup.left, setup, thresholds, progress, blob)
     stage("right camera")
-    Rt = _camera_pass(setup.right, setup, thresholds, progress)
+    Rt = _camera_pass(setup.right, setup, thresholds, progress, blob)
     # right frames on the left clock; keep left frames inside the right's span
     tr = Rt.t + offset
     inside = (L.t >= tr[0]) & (L.t <= tr[-1])
@@ -635,9 +671,9 @@ def measure_experiment(
     r_edges[gap_r] = np.nan
     n = idx.size
     flags: list[list[str]] = [[] for _ in range(n)]
-    for k in np.flatnonzero(gap_l):
+    for k in np.flatnonzero(gap_l).tolist():
         flags[k].append("left_gap")
-    for k in np.flatnonzero(gap_r):
+    for k in np.flatnonzero(gap_r).tolist():
         flags[k].append("right_gap")
     spec = setup.container
     n_rest = setup.rest_frames
@@ -651,8 +687,7 @@ def measure_experiment(
     if method == "plane":
         cams = []
         for trk, e in ((L, L.edges[idx]), (Rt, r_edges)):
-            x0 = trk.roi[0]
-            u = np.broadcast_to(np.arange(e.shape[1], dtype=float) + x0, e.shape)
+            u = np.broadcast_to(trk.u_cols, e.shape)
             pix = np.stack([u, e.astype(np.float64)], axis=-1)
             d = np.full((*e.shape, 3), np.nan)
             ok = np.isfinite(e)
@@ -670,11 +705,11 @@ def measure_experiment(
         conf = cover * fit.inlier_fraction * np.exp(-0.5 * (rms / 1e-3) ** 2)
         rest_level = float(rest[0])
         one_cam = [np.isfinite(c[1][..., 0]).sum(axis=1) == 0 for c in cams]
-        for k in range(n):
-            if one_cam[0][k] != one_cam[1][k]:
-                flags[k].append("one_camera")
-            if not np.isfinite(eta[k]):
-                flags[k].append("no_liquid" if fit.n_points[k] == 0 else "few_points")
+        for i in range(n):
+            if one_cam[0][i] != one_cam[1][i]:
+                flags[i].append("one_camera")
+            if not np.isfinite(eta[i]):
+                flags[i].append("no_liquid" if fit.n_points[i] == 0 else "few_points")
         info["plane"] = fit
     else:
         pl = L.tops[idx]
@@ -690,12 +725,12 @@ def measure_experiment(
         peak = pts
         rest_level = z0
         conf = np.where(np.isfinite(eta), np.exp(-0.5 * (np.nan_to_num(gap) / 3e-3) ** 2), 0.0)
-        for k in range(n):
-            if not np.isfinite(eta[k]):
-                flags[k].append("no_liquid")
+        for i in range(n):
+            if not np.isfinite(eta[i]):
+                flags[i].append("no_liquid")
         info["ray_gap"] = gap
     conf = np.where(np.isfinite(eta), conf, 0.0)
-    for k in np.flatnonzero(gap_r | gap_l):
+    for k in np.flatnonzero(gap_r | gap_l).tolist():
         conf[k] *= 0.5
     return Measurement(
         tl - L.t[0], eta, peak, conf, ["|".join(f) for f in flags], method, float(offset),

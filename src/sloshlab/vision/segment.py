@@ -8,9 +8,11 @@ Per frame (a BGR crop around the container):
    every pixel's channels alike (to first order), so this cancels it; the thesis'
    fixed thresholds did not, and failed on its slow Lemniscate test.
 2. **HSV in-range** with thresholds *calibrated from frames at rest* (see
-   :func:`calibrate_thresholds`), not hard-coded. Hue is first rotated so that the liquid's
-   hue sits at 90, which makes the range valid for any dye colour (red wraps at 0/180).
-3. **Largest connected blob** (8-connectivity), as in the thesis.
+   :func:`calibrate_thresholds`), not hard-coded. If the hue range wraps around 0/180 (a
+   red dye), the hue is first rotated so that the liquid's hue sits at 90.
+3. **Largest connected blob** (8-connectivity), as in the thesis, or (faster, the
+   default of the measurement) the liquid connected upwards to seed rows that are liquid
+   at all times.
 4. **Upper edge**: per column the first blob row from the top, refined to a sub-pixel row
    where the saturation crosses the threshold; and the thesis' "highest liquid pixel".
 """
@@ -106,7 +108,8 @@ class FrameEdges:
     ----------
     edge_rows : ndarray, shape (n_cols,), float32
         Sub-pixel row of the liquid's upper edge per crop column, in full-frame pixel
-        coordinates; NaN where the column holds no liquid.
+        coordinates; NaN where the column holds no liquid. Column ``j`` is at full-frame
+        ``u = x0 + step j + (step - 1) / 2``.
     top : tuple of float
         ``(u, v)`` full-frame pixel of the highest liquid pixel (thesis method); NaN if none.
     area : int
@@ -130,6 +133,17 @@ class LiquidSegmenter:
     reference : ndarray of bool, shape (h, w), optional
         Backdrop pixels of the crop used for lighting normalisation (required when
         ``thresholds.normalize``).
+    seeds : ndarray of bool, shape (w,), optional
+        Columns whose bottom crop row is liquid at all times (below any surface). If
+        given, the liquid is the part of each such column connected upwards to its bottom
+        row (after bridging holes of up to 3 px), which rejects reflections and spurious
+        blobs like the largest-blob rule but costs a fraction of a connected-component
+        labelling; the thesis' highest pixel is then the highest of these columns. Without
+        seeds, the largest 8-connected blob is used (the thesis' rule).
+    step : int, optional
+        Crop pixel pitch in full-frame pixels (2 for crops at half resolution, see
+        :class:`~sloshlab.vision.video.RoiConverter`); crop pixel ``(i, j)`` is centred
+        on full-frame ``(x0 + step j + (step - 1) / 2, y0 + step i + (step - 1) / 2)``.
     """
 
     def __init__(
@@ -137,12 +151,18 @@ class LiquidSegmenter:
         thresholds: HsvThresholds,
         origin: tuple[int, int],
         reference: NDArray[np.bool_] | None = None,
+        seeds: NDArray[np.bool_] | None = None,
+        *,
+        step: int = 1,
     ) -> None:
+        self.step = int(step)
+        self._seeds = None if seeds is None else np.asarray(seeds, bool)
         if thresholds.normalize and (reference is None or int(reference.sum()) < 10):
             msg = "lighting normalisation needs a reference region of at least 10 pixels"
             raise ConfigError(msg)
         self.thresholds = thresholds
         self.origin = (int(origin[0]), int(origin[1]))
+        self._close: NDArray[np.uint8] | None = None
         self._ref_idx = None if reference is None else np.flatnonzero(reference.ravel())
         shift = (np.arange(256) - thresholds.hue_center + 90.0) % 180.0
         lut = np.empty((256, 1, 3), np.uint8)
@@ -151,24 +171,30 @@ class LiquidSegmenter:
         lut[:, 0, 2] = np.arange(256)
         self._lut = lut
         hw = thresholds.hue_halfwidth
-        self._lo = np.array([max(0.0, 90 - hw), thresholds.s_min, thresholds.v_min])
-        self._hi = np.array([min(179.0, 90 + hw), 255.0, 255.0])
+        lo, hi = thresholds.hue_center - hw, thresholds.hue_center + hw
+        # rotate the hue only when the range wraps around 0/180 (a red dye)
+        self._rotate = lo < 0 or hi > 179
+        if self._rotate:
+            lo, hi = max(0.0, 90 - hw), min(179.0, 90 + hw)
+        self._lo = np.array([lo, thresholds.s_min, thresholds.v_min])
+        self._hi = np.array([hi, 255.0, 255.0])
 
     def reference_color(self, roi: NDArray[np.uint8]) -> NDArray[np.float64]:
         """Median BGR colour of the reference region in a crop, shape (3,)."""
         if self._ref_idx is None:
             return np.full(3, np.nan)
         px = roi.reshape(-1, 3)[self._ref_idx]
-        return np.median(px, axis=0).astype(np.float64)
+        return np.asarray(np.median(px, axis=0), dtype=np.float64)
 
     def hsv(self, roi: NDArray[np.uint8]) -> NDArray[np.uint8]:
-        """Lighting-normalised HSV of a crop with the hue rotated (liquid at 90)."""
+        """Lighting-normalised HSV of a crop (hue rotated to put the liquid at 90 if its
+        range wraps around 0/180)."""
         cv2 = _cv2()
         if self.thresholds.normalize:
             ref = np.maximum(self.reference_color(roi), 1.0)
             roi = cv2.transform(roi, np.diag(REFERENCE_GREY / ref))
         hsv = cv2.cvtColor(roi, cv2.COLOR_BGR2HSV)
-        return cv2.LUT(hsv, self._lut)
+        return np.asarray(cv2.LUT(hsv, self._lut) if self._rotate else hsv)
 
     def mask(self, roi: NDArray[np.uint8]) -> tuple[NDArray[np.uint8], NDArray[np.uint8]]:
         """Binary liquid mask (0/255) of a crop and its HSV image."""
@@ -180,17 +206,34 @@ class LiquidSegmenter:
         """Segment one crop (BGR uint8) and return its upper edge."""
         cv2 = _cv2()
         m, hsv = self.mask(roi)
-        n, labels, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
-        w = roi.shape[1]
+        h, w = m.shape
         x0, y0 = self.origin
-        if n <= 1:
-            return FrameEdges(np.full(w, np.nan, np.float32), (np.nan, np.nan), 0)
-        k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-        blob = labels == k
-        has = blob.any(axis=0)
-        r = blob.argmax(axis=0)
-        cols = np.flatnonzero(has)
-        rows = r[cols]
+        if self._seeds is not None:
+            if self._seeds.size != w:
+                msg = f"seeds has {self._seeds.size} columns, the crop {w}"
+                raise ConfigError(msg)
+            if self._close is None:
+                self._close = np.ones((5, 1), np.uint8)
+            mc = cv2.morphologyEx(m, cv2.MORPH_CLOSE, self._close) > 0
+            ok = self._seeds & mc[-1]
+            gaps = ~mc[::-1]  # from the bottom up
+            first_gap = np.where(gaps.any(axis=0), gaps.argmax(axis=0), h)
+            cols = np.flatnonzero(ok)
+            rows = h - first_gap[cols]  # top row of the run connected to the bottom
+            area = int(first_gap[cols].sum())
+            if cols.size == 0:
+                return FrameEdges(np.full(w, np.nan, np.float32), (np.nan, np.nan), 0)
+        else:
+            n, labels, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
+            if n <= 1:
+                return FrameEdges(np.full(w, np.nan, np.float32), (np.nan, np.nan), 0)
+            k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+            blob = labels == k
+            has = blob.any(axis=0)
+            r = blob.argmax(axis=0)
+            cols = np.flatnonzero(has)
+            rows = r[cols]
+            area = int(stats[k, cv2.CC_STAT_AREA])
         edge = np.full(w, np.nan, np.float32)
         s = hsv[..., 1]
         thr = float(self.thresholds.s_min)
@@ -200,11 +243,13 @@ class LiquidSegmenter:
         den = s1 - s0
         frac = np.where(den > 0, (thr - s0) / np.where(den > 0, den, 1.0), 0.5)
         sub = above + np.clip(frac, 0.0, 1.0) * (rows - above)
-        edge[cols] = sub + y0
-        top_row = int(stats[k, cv2.CC_STAT_TOP])
-        top_cols = np.flatnonzero(blob[top_row])
-        top = (float(top_cols.mean()) + x0, float(top_row + y0))
-        return FrameEdges(edge, top, int(stats[k, cv2.CC_STAT_AREA]))
+        st = self.step
+        c0 = 0.5 * (st - 1)
+        edge[cols] = y0 + st * sub + c0
+        top_row = int(rows.min())
+        top_cols = cols[rows == top_row]
+        top = (x0 + st * float(top_cols.mean()) + c0, y0 + st * float(top_row) + c0)
+        return FrameEdges(edge, top, area)
 
 
 def calibrate_thresholds(

@@ -146,7 +146,8 @@ def _decimated(x: NDArray[np.float64], fs: int, target: int) -> tuple[NDArray[np
     q = max(1, fs // target)
     if q == 1:
         return x, float(fs)
-    return signal.decimate(x, q, ftype="fir", zero_phase=True), fs / q
+    # polyphase FIR low-pass + decimation; its filter is symmetric (no delay)
+    return signal.resample_poly(x, 1, q), fs / q
 
 
 def sync_videos(

@@ -406,7 +406,7 @@ def _audio_scene(duration: float, fs: int, rng: np.random.Generator) -> NDArray[
         k = int(tc * fs)
         m = min(n - k, int(0.08 * fs))
         claps[k : k + m] += 0.6 * rng.standard_normal(m) * np.exp(-np.arange(m) / (0.01 * fs))
-    return room + hum + claps
+    return np.asarray(room + hum + claps, dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -593,7 +593,7 @@ def write_synthetic_experiment(
             s = motion.slopes([tm])[0]
             img = _render(scene, rig, (float(s[0]), float(s[1]))) * gain(tm)[None, None, :]
             img += noise_pool[int(rng.integers(len(noise_pool)))]
-            return np.clip(img + 0.5, 0, 255).astype(np.uint8)
+            return np.asarray(np.clip(img + 0.5, 0, 255), dtype=np.uint8)
 
         i0 = int(round(t_shift * fs))  # the audio offset is rounded to 1/48000 s
         src = master
@@ -630,7 +630,10 @@ def write_synthetic_experiment(
         }
         (out / "setup.yaml").write_text(yaml.safe_dump(setup, sort_keys=False))
     t_right = np.delete(t_frames, list(drop_right_frames)) if drop_right_frames else t_frames
-    return SyntheticExperiment(out, rig, offset, t_frames.copy(), t_right, motion, fps)
+    return SyntheticExperiment(
+        out, rig, offset, np.asarray(t_frames, np.float64), np.asarray(t_right, np.float64),
+        motion, fps,
+    )
 
 
 def render_marker_view(
@@ -656,4 +659,4 @@ def render_marker_view(
     img = scene.static.mean(axis=2)
     if noise > 0:
         img = img + np.random.default_rng(seed).normal(0, noise, img.shape)
-    return np.clip(img + 0.5, 0, 255).astype(np.uint8)
+    return np.asarray(np.clip(img + 0.5, 0, 255), dtype=np.uint8)

@@ -7,7 +7,7 @@ seconds on the file's own timeline; nothing assumes 60 fps (GoPro "60 fps" is of
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Generator, Iterator
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -21,6 +21,9 @@ from sloshlab.errors import DataFileError
 
 __all__ = [
     "AudioTrack",
+    "RoiConverter",
+    "frame_gray",
+    "iter_frames",
     "VideoInfo",
     "iter_gray_frames",
     "iter_roi_frames",
@@ -107,27 +110,122 @@ def _plane(frame: Any, i: int, h: int, w: int) -> NDArray[np.uint8]:
     return buf[: pl.line_size * h].reshape(h, pl.line_size)[:, :w]
 
 
-def iter_gray_frames(
+def iter_frames(
     path: str | Path, *, max_frames: int | None = None
-) -> Iterator[tuple[float, NDArray[np.uint8]]]:
-    """Yield ``(t, gray)`` for each frame: time [s] and the luma plane, shape (H, W)."""
+) -> Generator[tuple[float, Any], None, None]:
+    """Yield ``(t, frame)``: presentation time [s] and the decoded ``av.VideoFrame``.
+
+    Frames are decoded one at a time with FFmpeg frame threads; use :func:`frame_gray`
+    and :class:`RoiConverter` to get pixels.
+
+    Raises
+    ------
+    DataFileError
+        No video stream, a frame without timestamp, or a frame whose size differs from
+        the stream's.
+    """
     with _open(path) as c:
         if not c.streams.video:
             msg = f"{path} has no video stream"
             raise DataFileError(msg)
         vs = c.streams.video[0]
         vs.thread_type = "AUTO"
-        n = 0
-        for fr in c.decode(vs):
+        W, H = vs.codec_context.width, vs.codec_context.height
+        for n, fr in enumerate(c.decode(vs)):
             if max_frames is not None and n >= max_frames:
                 break
-            t = _frame_time(fr, path, n)
-            if fr.format.name in ("yuv420p", "yuvj420p", "yuv422p", "yuv444p", "nv12"):
-                gray = _plane(fr, 0, fr.height, fr.width).copy()
-            else:
-                gray = fr.to_ndarray(format="gray")
-            yield t, gray
-            n += 1
+            if fr.width != W or fr.height != H:
+                msg = f"{path}: frame {n} is {fr.width}x{fr.height}, the stream is {W}x{H}"
+                raise DataFileError(msg)
+            yield _frame_time(fr, path, n), fr
+
+
+_YUV = ("yuv420p", "yuvj420p", "yuv422p", "yuvj422p", "yuv444p", "yuvj444p", "nv12")
+
+
+def frame_gray(fr: Any) -> NDArray[np.uint8]:
+    """The luma plane of a decoded frame as a (H, W) uint8 array (a copy)."""
+    if fr.format.name in _YUV:
+        return _plane(fr, 0, fr.height, fr.width).copy()
+    return np.asarray(fr.to_ndarray(format="gray"))
+
+
+class RoiConverter:
+    """Convert only a region of decoded YUV 4:2:0 frames to BGR.
+
+    Converting a 480x280 region (``cv2.COLOR_YUV2BGR_I420``) is far cheaper than the full
+    1080p frame.
+
+    Parameters
+    ----------
+    roi : tuple of int
+        ``(x0, y0, x1, y1)`` [px], half-open; enlarged to even coordinates
+        (see :attr:`roi`).
+    half : bool, optional
+        Return the region at half resolution, on the grid of the 4:2:0 chroma planes
+        (luma averaged over 2x2 pixels, chroma as coded). Pixel ``(i, j)`` of the
+        result is centred on full-frame pixel ``(x0 + 2 j + 0.5, y0 + 2 i + 0.5)``. Four
+        times fewer pixels to process, with the colour resolution the video really has.
+    """
+
+    def __init__(self, roi: tuple[int, int, int, int], *, half: bool = False) -> None:
+        x0, y0, x1, y1 = (int(v) for v in roi)
+        x0, y0 = x0 - x0 % 2, y0 - y0 % 2
+        x1, y1 = x1 + x1 % 2, y1 + y1 % 2
+        if not (0 <= x0 < x1 and 0 <= y0 < y1):
+            msg = f"invalid region {roi}"
+            raise DataFileError(msg)
+        self.roi = (x0, y0, x1, y1)
+        self.half = bool(half)
+        w, h = x1 - x0, y1 - y0
+        # limited-range (16-235 / 16-240) BT.601 YCbCr to full range, for COLOR_YCrCb2BGR
+        lut = np.empty((256, 1, 3), np.uint8)
+        k = np.arange(256, dtype=np.float64)
+        lut[:, 0, 0] = np.clip(np.round((k - 16.0) * 255.0 / 219.0), 0, 255)
+        lut[:, 0, 1] = np.clip(np.round((k - 128.0) * 255.0 / 224.0 + 128.0), 0, 255)
+        lut[:, 0, 2] = lut[:, 0, 1]
+        self._range_lut = lut
+        self._ycc = np.empty((h // 2, w // 2, 3), np.uint8)
+        self._flat = np.empty(h * w * 3 // 2, np.uint8)
+        self._i420 = self._flat.reshape(h * 3 // 2, w)
+        self._y = self._flat[: h * w].reshape(h, w)
+        self._u = self._flat[h * w : h * w * 5 // 4].reshape(h // 2, w // 2)
+        self._v = self._flat[h * w * 5 // 4 :].reshape(h // 2, w // 2)
+
+    def __call__(self, fr: Any) -> NDArray[np.uint8]:
+        """BGR pixels of the region of a decoded frame, shape (h, w, 3)."""
+        cv2 = require("cv2", extra="vision", purpose="sloshlab.vision")
+        x0, y0, x1, y1 = self.roi
+        W, H = fr.width, fr.height
+        if x1 > W or y1 > H:
+            msg = f"region {self.roi} is outside the {W}x{H} frame"
+            raise DataFileError(msg)
+        if fr.format.name in ("yuv420p", "yuvj420p") and self.half:
+            ycc = self._ycc
+            y = _plane(fr, 0, H, W)[y0:y1, x0:x1]
+            ycc[..., 0] = cv2.resize(y, (ycc.shape[1], ycc.shape[0]), interpolation=cv2.INTER_AREA)
+            ycc[..., 1] = _plane(fr, 2, H // 2, W // 2)[y0 // 2 : y1 // 2, x0 // 2 : x1 // 2]
+            ycc[..., 2] = _plane(fr, 1, H // 2, W // 2)[y0 // 2 : y1 // 2, x0 // 2 : x1 // 2]
+            src = ycc if fr.format.name == "yuvj420p" else cv2.LUT(ycc, self._range_lut)
+            return np.asarray(cv2.cvtColor(src, cv2.COLOR_YCrCb2BGR))
+        if fr.format.name in ("yuv420p", "yuvj420p"):
+            self._y[:] = _plane(fr, 0, H, W)[y0:y1, x0:x1]
+            self._u[:] = _plane(fr, 1, H // 2, W // 2)[y0 // 2 : y1 // 2, x0 // 2 : x1 // 2]
+            self._v[:] = _plane(fr, 2, H // 2, W // 2)[y0 // 2 : y1 // 2, x0 // 2 : x1 // 2]
+            return np.asarray(cv2.cvtColor(self._i420, cv2.COLOR_YUV2BGR_I420))
+        bgr = np.ascontiguousarray(fr.to_ndarray(format="bgr24")[y0:y1, x0:x1])
+        if self.half:
+            bgr = cv2.resize(bgr, (bgr.shape[1] // 2, bgr.shape[0] // 2),
+                             interpolation=cv2.INTER_AREA)
+        return np.asarray(bgr)
+
+
+def iter_gray_frames(
+    path: str | Path, *, max_frames: int | None = None
+) -> Iterator[tuple[float, NDArray[np.uint8]]]:
+    """Yield ``(t, gray)`` for each frame: time [s] and the luma plane, shape (H, W)."""
+    for t, fr in iter_frames(path, max_frames=max_frames):
+        yield t, frame_gray(fr)
 
 
 def _frame_time(fr: Any, path: str | Path, n: int) -> float:
@@ -145,9 +243,6 @@ def iter_roi_frames(
 ) -> Iterator[tuple[float, NDArray[np.uint8]]]:
     """Yield ``(t, bgr_roi)``: frame time [s] and the BGR pixels of a region.
 
-    Only the region is converted from YUV to BGR (``cv2.COLOR_YUV2BGR_I420``), which is
-    several times cheaper than converting the full 1080p frame.
-
     Parameters
     ----------
     path : str or Path
@@ -164,43 +259,9 @@ def iter_roi_frames(
     bgr : ndarray, shape (y1 - y0, x1 - x0, 3), uint8
         The region, possibly one pixel larger on each side to reach even coordinates.
     """
-    cv2 = require("cv2", extra="vision", purpose="sloshlab.vision")
-    x0, y0, x1, y1 = (int(v) for v in roi)
-    x0, y0 = x0 - x0 % 2, y0 - y0 % 2
-    x1, y1 = x1 + x1 % 2, y1 + y1 % 2
-    with _open(path) as c:
-        if not c.streams.video:
-            msg = f"{path} has no video stream"
-            raise DataFileError(msg)
-        vs = c.streams.video[0]
-        vs.thread_type = "AUTO"
-        W, H = vs.codec_context.width, vs.codec_context.height
-        if not (0 <= x0 < x1 <= W and 0 <= y0 < y1 <= H):
-            msg = f"{path}: region {roi} is outside the {W}x{H} frame"
-            raise DataFileError(msg)
-        w, h = x1 - x0, y1 - y0
-        flat = np.empty(h * w * 3 // 2, np.uint8)
-        i420 = flat.reshape(h * 3 // 2, w)
-        y_dst = flat[: h * w].reshape(h, w)
-        u_dst = flat[h * w : h * w * 5 // 4].reshape(h // 2, w // 2)
-        v_dst = flat[h * w * 5 // 4 :].reshape(h // 2, w // 2)
-        n = 0
-        for fr in c.decode(vs):
-            if max_frames is not None and n >= max_frames:
-                break
-            t = _frame_time(fr, path, n)
-            if fr.width != W or fr.height != H:
-                msg = f"{path}: frame {n} is {fr.width}x{fr.height}, the stream is {W}x{H}"
-                raise DataFileError(msg)
-            if fr.format.name in ("yuv420p", "yuvj420p"):
-                y_dst[:] = _plane(fr, 0, H, W)[y0:y1, x0:x1]
-                u_dst[:] = _plane(fr, 1, H // 2, W // 2)[y0 // 2 : y1 // 2, x0 // 2 : x1 // 2]
-                v_dst[:] = _plane(fr, 2, H // 2, W // 2)[y0 // 2 : y1 // 2, x0 // 2 : x1 // 2]
-                bgr = cv2.cvtColor(i420, cv2.COLOR_YUV2BGR_I420)
-            else:
-                bgr = fr.to_ndarray(format="bgr24")[y0:y1, x0:x1].copy()
-            yield t, bgr
-            n += 1
+    conv = RoiConverter(roi)
+    for t, fr in iter_frames(path, max_frames=max_frames):
+        yield t, conv(fr)
 
 
 @dataclass(frozen=True)

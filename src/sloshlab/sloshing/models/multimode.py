@@ -30,9 +30,10 @@ from numba import njit
 __all__ = ["rhs_multimode"]
 
 
-@njit(cache=True, fastmath=False, inline="always")
-def rhs_multimode(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
-                  out: np.ndarray) -> None:
+@njit(cache=True, error_model="numpy", inline="always")
+def rhs_multimode(
+    t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray, out: np.ndarray
+) -> None:
     """Right-hand side of the N-mode linear reference (``out`` shape (4N,))."""
     n = int(p[0])
     g = p[1]

@@ -65,9 +65,10 @@ from numba import njit
 __all__ = ["rhs_pend_planar", "rhs_pend_yx_schoen", "rhs_pend_yx_tilt", "rhs_pend_zy"]
 
 
-@njit(cache=True, fastmath={"afn", "contract"}, inline="always")
-def rhs_pend_yx_schoen(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
-                       out: np.ndarray) -> None:
+@njit(cache=True, error_model="numpy", fastmath={"afn", "contract"}, inline="always")
+def rhs_pend_yx_schoen(
+    t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray, out: np.ndarray
+) -> None:
     """Right-hand side of the YX spherical pendulum with yaw (``out`` shape (6,))."""
     w = p[0]
     z = p[1]
@@ -116,25 +117,47 @@ def rhs_pend_yx_schoen(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
         sy = math.sin(phy)
         cx = math.cos(phx)
         sx = math.sin(phx)
-        a = (-2.0 * z * w * cx * vy - geff * sy - cy * (c * ax + s * ay) / l
-             + 2.0 * sx * vy * vx + cy * sx * thddl + cy * cx * (sy * thdl * thdl
-                                                                + 2.0 * thdl * vx))
+        a = (
+            -2.0 * z * w * cx * vy
+            - geff * sy
+            - cy * (c * ax + s * ay) / l
+            + 2.0 * sx * vy * vx
+            + cy * sx * thddl
+            + cy * cx * (sy * thdl * thdl + 2.0 * thdl * vx)
+        )
         out[2] = a / cx
-        out[3] = (-2.0 * z * w * vx + (c * sx * sy + s * cx) * ax / l
-                  + (s * sx * sy - c * cx) * ay / l - sx * cy * geff - cx * sx * vy * vy
-                  - sy * thddl + cx * cy * cy * sx * thdl * thdl
-                  - 2.0 * cx * cx * cy * thdl * vy)
+        out[3] = (
+            -2.0 * z * w * vx
+            + (c * sx * sy + s * cx) * ax / l
+            + (s * sx * sy - c * cx) * ay / l
+            - sx * cy * geff
+            - cx * sx * vy * vy
+            - sy * thddl
+            + cx * cy * cy * sx * thdl * thdl
+            - 2.0 * cx * cx * cy * thdl * vy
+        )
     else:
         kd = thdl * thdl - geff
-        out[2] = (-2.0 * z * w * vy + 2.0 * thdl * vx + kd * phy + thddl * phx
-                  + (-c * ax - s * ay) / l)
-        out[3] = (-2.0 * thdl * vy - 2.0 * z * w * vx - thddl * phy + kd * phx
-                  + (s * ax - c * ay) / l)
+        out[2] = (
+            -2.0 * z * w * vy
+            + 2.0 * thdl * vx
+            + kd * phy
+            + thddl * phx
+            + (-c * ax - s * ay) / l
+        )
+        out[3] = (
+            -2.0 * thdl * vy
+            - 2.0 * z * w * vx
+            - thddl * phy
+            + kd * phx
+            + (s * ax - c * ay) / l
+        )
 
 
-@njit(cache=True, fastmath={"afn", "contract"}, inline="always")
-def rhs_pend_yx_tilt(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
-                     out: np.ndarray) -> None:
+@njit(cache=True, error_model="numpy", fastmath={"afn", "contract"}, inline="always")
+def rhs_pend_yx_tilt(
+    t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray, out: np.ndarray
+) -> None:
     """Right-hand side of the YX spherical tilting pendulum (``out`` shape (4,))."""
     w = p[0]
     z = p[1]
@@ -162,24 +185,44 @@ def rhs_pend_yx_tilt(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
         sx = math.sin(phx)
         cr = cp * cy + sp * sy  # cos(psi - phy)
         sr = sp * cy - cp * sy  # sin(psi - phy)
-        a = (-2.0 * z * w * cx * vy - cr * ax / l + sr * gz / l
-             + (l * cx - d * cy) * psdd / l - 2.0 * sx * vx * (psd - vy)
-             + d / l * sy * psd * psd)
+        a = (
+            -2.0 * z * w * cx * vy
+            - cr * ax / l
+            + sr * gz / l
+            + (l * cx - d * cy) * psdd / l
+            - 2.0 * sx * vx * (psd - vy)
+            + d / l * sy * psd * psd
+        )
         out[2] = a / cx
-        out[3] = (-2.0 * z * w * vx - sx * sr * ax / l - sx * cr * gz / l - cx * ay / l
-                  - sx * (l * cx - d * cy) * psd * psd / l + d / l * sx * sy * psdd
-                  - sx * cx * vy * vy + 2.0 * sx * cx * psd * vy)
+        out[3] = (
+            -2.0 * z * w * vx
+            - sx * sr * ax / l
+            - sx * cr * gz / l
+            - cx * ay / l
+            - sx * (l * cx - d * cy) * psd * psd / l
+            + d / l * sx * sy * psdd
+            - sx * cx * vy * vy
+            + 2.0 * sx * cx * psd * vy
+        )
     else:
         gax = sp * ax + cp * gz
-        out[2] = (-2.0 * z * w * vy - cp * ax / l + sp * gz / l - gax * phy / l
-                  + (l - d) * psdd / l + d / l * phy * psd * psd)
-        out[3] = (-2.0 * z * w * vx - gax * phx / l - ay / l
-                  - (l - d) * phx * psd * psd / l)
+        out[2] = (
+            -2.0 * z * w * vy
+            - cp * ax / l
+            + sp * gz / l
+            - gax * phy / l
+            + (l - d) * psdd / l
+            + d / l * phy * psd * psd
+        )
+        out[3] = (
+            -2.0 * z * w * vx - gax * phx / l - ay / l - (l - d) * phx * psd * psd / l
+        )
 
 
-@njit(cache=True, fastmath={"afn", "contract"}, inline="always")
-def rhs_pend_planar(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
-                    out: np.ndarray) -> None:
+@njit(cache=True, error_model="numpy", fastmath={"afn", "contract"}, inline="always")
+def rhs_pend_planar(
+    t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray, out: np.ndarray
+) -> None:
     """Right-hand side of the planar (tilting) pendulum, eq. 2.6 (``out`` shape (2,))."""
     w = p[0]
     z = p[1]
@@ -202,18 +245,27 @@ def rhs_pend_planar(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
         st = math.sin(th)
         sbt = sb * ct + cb * st  # sin(beta + th)
         cbt = cb * ct - sb * st  # cos(beta + th)
-        out[1] = (-2.0 * z * w * v - (1.0 - d / l * ct + dx / l * st) * bdd
-                  - sbt * gz / l - cbt * ax / l
-                  + (d / l * st + dx / l * ct) * bd * bd)
+        out[1] = (
+            -2.0 * z * w * v
+            - (1.0 - d / l * ct + dx / l * st) * bdd
+            - sbt * gz / l
+            - cbt * ax / l
+            + (d / l * st + dx / l * ct) * bd * bd
+        )
     else:
-        out[1] = (-2.0 * z * w * v - (1.0 - d / l + dx / l * th) * bdd
-                  - (sb + th * cb) * gz / l - (cb - th * sb) * ax / l
-                  + (d / l * th + dx / l) * bd * bd)
+        out[1] = (
+            -2.0 * z * w * v
+            - (1.0 - d / l + dx / l * th) * bdd
+            - (sb + th * cb) * gz / l
+            - (cb - th * sb) * ax / l
+            + (d / l * th + dx / l) * bd * bd
+        )
 
 
-@njit(cache=True, fastmath={"afn", "contract"}, inline="always")
-def rhs_pend_zy(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
-                out: np.ndarray) -> None:
+@njit(cache=True, error_model="numpy", fastmath={"afn", "contract"}, inline="always")
+def rhs_pend_zy(
+    t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray, out: np.ndarray
+) -> None:
     """Right-hand side of the ZY spherical pendulum, eq. 2.7-2.8 (``out`` shape (4,))."""
     w = p[0]
     z = p[1]
@@ -233,6 +285,12 @@ def rhs_pend_zy(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
     sph = math.sin(ph)
     out[0] = vt
     out[1] = vp
-    out[2] = (-2.0 * z * w * vt - ct * (cph * ax + sph * ay) / l - geff * math.sin(th)
-              + ct * math.sin(th) * vp * vp)
-    out[3] = (-2.0 * z * w * st * vp + (sph * ax - cph * ay) / l - 2.0 * ct * vt * vp) / st
+    out[2] = (
+        -2.0 * z * w * vt
+        - ct * (cph * ax + sph * ay) / l
+        - geff * math.sin(th)
+        + ct * math.sin(th) * vp * vp
+    )
+    out[3] = (
+        -2.0 * z * w * st * vp + (sph * ax - cph * ay) / l - 2.0 * ct * vt * vp
+    ) / st

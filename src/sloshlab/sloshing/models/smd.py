@@ -72,13 +72,24 @@ from numba import njit
 __all__ = ["P_LAYOUT", "rhs_smd_schoen", "rhs_smd_tilt"]
 
 #: Names of the parameter vector entries shared by the single-mode models.
-P_LAYOUT = ("omega", "zeta", "g", "l", "alpha_eff", "w", "H", "k_over_J", "yaw_mode",
-            "nonlinear")
+P_LAYOUT = (
+    "omega",
+    "zeta",
+    "g",
+    "l",
+    "alpha_eff",
+    "w",
+    "H",
+    "k_over_J",
+    "yaw_mode",
+    "nonlinear",
+)
 
 
-@njit(cache=True, fastmath=False, inline="always")
-def rhs_smd_schoen(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
-                   out: np.ndarray) -> None:
+@njit(cache=True, error_model="numpy", inline="always")
+def rhs_smd_schoen(
+    t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray, out: np.ndarray
+) -> None:
     """Right-hand side of the Schoenflies SMD (writes ``out``, shape (6,))."""
     w = p[0]
     z = p[1]
@@ -121,8 +132,12 @@ def rhs_smd_schoen(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
         c = u[9]
         s = u[10]
     kd = thdl * thdl - w2 * (1.0 + u[2] / g)
-    bx = -2.0 * z * w * vx + 2.0 * thdl * vy + kd * qx + thddl * qy - c * u[0] - s * u[1]
-    by = -2.0 * thdl * vx - 2.0 * z * w * vy - thddl * qx + kd * qy + s * u[0] - c * u[1]
+    bx = (
+        -2.0 * z * w * vx + 2.0 * thdl * vy + kd * qx + thddl * qy - c * u[0] - s * u[1]
+    )
+    by = (
+        -2.0 * thdl * vx - 2.0 * z * w * vy - thddl * qx + kd * qy + s * u[0] - c * u[1]
+    )
     if nl:
         beta = w2 * w2 / (g * g)
         r2 = qx * qx + qy * qy
@@ -141,9 +156,10 @@ def rhs_smd_schoen(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
     out[3] = by
 
 
-@njit(cache=True, fastmath=False, inline="always")
-def rhs_smd_tilt(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
-                 out: np.ndarray) -> None:
+@njit(cache=True, error_model="numpy", inline="always")
+def rhs_smd_tilt(
+    t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray, out: np.ndarray
+) -> None:
     """Right-hand side of the tilting SMD (writes ``out``, shape (4,))."""
     w = p[0]
     z = p[1]
@@ -170,7 +186,13 @@ def rhs_smd_tilt(t: float, x: np.ndarray, u: np.ndarray, p: np.ndarray,
     sp = u[12]
     gax = (g + az) * cp + ax * sp - psd * psd * H
     kap = -wg * gax
-    bx = -2.0 * z * w * vx + (kap + psd * psd) * qx - H * psdd - (ax * cp - az * sp) + g * sp
+    bx = (
+        -2.0 * z * w * vx
+        + (kap + psd * psd) * qx
+        - H * psdd
+        - (ax * cp - az * sp)
+        + g * sp
+    )
     by = -2.0 * z * w * vy + kap * qy - ay
     if nl:
         beta = wg * wg

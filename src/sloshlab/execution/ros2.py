@@ -1,0 +1,402 @@
+"""ROS 2 layer on rclpy: endpoints, FollowJointTrajectory and EE action servers/clients.
+
+A thin layer: validation, streaming, safe stops, tolerances and the EE composition are
+the tested core (:mod:`.core`, :mod:`.streamer`, :mod:`.jtc`, :mod:`.ee_action`). This
+module only converts messages and runs an executor thread. rclpy comes with a ROS 2
+distribution (``source /opt/ros/<distro>/setup.bash``); it cannot be pip-installed, so
+on machines without ROS 2 importing the classes raises
+:class:`~sloshlab.errors.MissingDependencyError`, and the DDS backend
+(:mod:`sloshlab.execution.dds`) speaks the same wire protocol for topics.
+
+The EE action needs the interface package ``sloshlab_interfaces`` (``ros/sloshlab_interfaces``,
+built with colcon); FollowJointTrajectory uses the distribution's ``control_msgs``.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sloshlab._optional import require
+from sloshlab.errors import RosError
+from sloshlab.execution import ee_action, jtc
+from sloshlab.execution.core import JointState
+from sloshlab.execution.streamer import StreamConfig, Streamer
+
+__all__ = [
+    "CommandArrayPublisher",
+    "CommandArraySubscriber",
+    "EETrajectoryServer",
+    "FollowJointTrajectoryServer",
+    "JointStatePublisher",
+    "JointStateSubscriber",
+    "node",
+    "rclpy_available",
+    "shutdown",
+]
+
+_NODE: Any = None
+_EXEC_THREAD: threading.Thread | None = None
+_LOCK = threading.Lock()
+_DEG = np.pi / 180.0
+
+
+def rclpy_available() -> tuple[bool, str]:
+    """``(True, "")`` when rclpy imports, else ``(False, reason)``."""
+    try:
+        import rclpy  # noqa: F401
+    except ImportError as err:
+        return False, (f"rclpy is not installed ({err}); it comes with a ROS 2 distribution "
+                       "(source /opt/ros/<distro>/setup.bash) and cannot be pip-installed")
+    return True, ""
+
+
+def node(name: str = "sloshlab") -> Any:
+    """This process' rclpy node, spun by a background executor thread."""
+    global _NODE, _EXEC_THREAD
+    rclpy = require("rclpy", extra="ros", purpose="sloshlab.execution.ros2 (install ROS 2)")
+    with _LOCK:
+        if _NODE is None:
+            if not rclpy.ok():
+                rclpy.init()
+            from rclpy.executors import MultiThreadedExecutor
+
+            _NODE = rclpy.create_node(name)
+            ex = MultiThreadedExecutor()
+            ex.add_node(_NODE)
+            _EXEC_THREAD = threading.Thread(target=ex.spin, daemon=True, name="sloshlab-rclpy")
+            _EXEC_THREAD.start()
+        return _NODE
+
+
+def shutdown() -> None:
+    """Destroy the node and shut rclpy down."""
+    global _NODE
+    import rclpy
+
+    with _LOCK:
+        if _NODE is not None:
+            _NODE.destroy_node()
+            _NODE = None
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+def _now_stamp(n: Any) -> Any:
+    return n.get_clock().now().to_msg()
+
+
+def _wait_subs(pub: Any, n: int, timeout: float, topic: str) -> None:
+    end = time.monotonic() + timeout
+    while pub.get_subscription_count() < n:
+        if time.monotonic() > end:
+            msg = f"no subscriber on {topic} within {timeout:g} s"
+            raise RosError(msg)
+        time.sleep(0.01)
+
+
+class JointStatePublisher:
+    """sensor_msgs/msg/JointState publisher; a JointCommandSink (see :mod:`.ros1`)."""
+
+    def __init__(self, topic: str, joint_names: Sequence[str], *, degrees: bool = False) -> None:
+        from sensor_msgs.msg import JointState as Msg
+
+        self.topic = topic
+        self._node = node()
+        self.joint_names = list(joint_names)
+        self.scale = 1.0 / _DEG if degrees else 1.0
+        self._pub = self._node.create_publisher(Msg, topic, 10)
+        self._Msg = Msg
+
+    def wait_for_subscribers(self, n: int = 1, timeout: float = 5.0) -> None:
+        """Block until ``n`` subscriptions are matched."""
+        _wait_subs(self._pub, n, timeout, self.topic)
+
+    def send(self, q: NDArray[np.float64], stamp: float,
+             velocity: NDArray[np.float64] | None = None) -> None:
+        """Publish position ``q`` [rad]."""
+        m = self._Msg(name=self.joint_names, position=[float(x) * self.scale for x in q])
+        if velocity is not None:
+            m.velocity = [float(x) * self.scale for x in velocity]
+        m.header.stamp = _now_stamp(self._node)
+        self._pub.publish(m)
+
+    def publish(self, state: JointState) -> None:
+        """Publish a full state."""
+        m = self._Msg(name=list(state.name) or self.joint_names,
+                      position=[float(x) * self.scale for x in state.position],
+                      velocity=[float(x) * self.scale for x in state.velocity],
+                      effort=[float(x) for x in state.effort])
+        m.header.stamp = _now_stamp(self._node)
+        self._pub.publish(m)
+
+    def close(self) -> None:
+        """Destroy the publisher."""
+        self._node.destroy_publisher(self._pub)
+
+
+class JointStateSubscriber:
+    """sensor_msgs/msg/JointState subscriber; a JointStateSource."""
+
+    def __init__(self, topic: str, *, callback: Callable[[JointState], None] | None = None,
+                 degrees: bool = False) -> None:
+        from sensor_msgs.msg import JointState as Msg
+
+        self.topic = topic
+        self.callback = callback
+        self.scale = _DEG if degrees else 1.0
+        self.count = 0
+        self._latest: JointState | None = None
+        self._cond = threading.Condition()
+        self._node = node()
+        self._sub = self._node.create_subscription(Msg, topic, self._on_msg, 10)
+
+    def _on_msg(self, m: Any) -> None:
+        st = JointState(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec, tuple(m.name),
+                        np.array(m.position, dtype=np.float64) * self.scale,
+                        np.array(m.velocity, dtype=np.float64) * self.scale,
+                        np.array(m.effort, dtype=np.float64), time.monotonic(), self.count + 1)
+        with self._cond:
+            self._latest = st
+            self.count += 1
+            self._cond.notify_all()
+        if self.callback is not None:
+            self.callback(st)
+
+    def latest(self) -> JointState | None:
+        """The newest state, or None."""
+        return self._latest
+
+    def wait_for_state(self, timeout: float) -> JointState:
+        """Block until a state arrives."""
+        with self._cond:
+            ok = self._cond.wait_for(lambda: self._latest is not None, timeout)
+        if not ok or self._latest is None:
+            msg = f"no sensor_msgs/msg/JointState on {self.topic} within {timeout:g} s"
+            raise RosError(msg)
+        return self._latest
+
+    def close(self) -> None:
+        """Destroy the subscription."""
+        self._node.destroy_subscription(self._sub)
+
+
+class CommandArrayPublisher:
+    """std_msgs/msg/Float64MultiArray publisher to ``/<controller>/commands``."""
+
+    def __init__(self, topic: str) -> None:
+        from std_msgs.msg import Float64MultiArray
+
+        self.topic = topic
+        self._node = node()
+        self._Msg = Float64MultiArray
+        self._pub = self._node.create_publisher(Float64MultiArray, topic, 10)
+
+    def wait_for_subscribers(self, n: int = 1, timeout: float = 5.0) -> None:
+        """Block until ``n`` subscriptions are matched."""
+        _wait_subs(self._pub, n, timeout, self.topic)
+
+    def send(self, q: NDArray[np.float64], stamp: float,
+             velocity: NDArray[np.float64] | None = None) -> None:
+        """Publish ``q`` [rad]."""
+        self._pub.publish(self._Msg(data=[float(x) for x in q]))
+
+    def close(self) -> None:
+        """Destroy the publisher."""
+        self._node.destroy_publisher(self._pub)
+
+
+class CommandArraySubscriber:
+    """std_msgs/msg/Float64MultiArray subscriber (a simulated controller's input)."""
+
+    def __init__(self, topic: str, *,
+                 callback: Callable[[NDArray[np.float64], float], None] | None = None) -> None:
+        from std_msgs.msg import Float64MultiArray
+
+        self.topic = topic
+        self.callback = callback
+        self.count = 0
+        self._latest: tuple[NDArray[np.float64], float] | None = None
+        self._node = node()
+        self._sub = self._node.create_subscription(Float64MultiArray, topic, self._on_msg, 10)
+
+    def _on_msg(self, m: Any) -> None:
+        q = np.array(m.data, dtype=np.float64)
+        rx = time.monotonic()
+        self._latest = (q, rx)
+        self.count += 1
+        if self.callback is not None:
+            self.callback(q, rx)
+
+    def latest_command(self) -> tuple[NDArray[np.float64], float] | None:
+        """``(q, received)`` of the newest command."""
+        return self._latest
+
+    def close(self) -> None:
+        """Destroy the subscription."""
+        self._node.destroy_subscription(self._sub)
+
+
+class _Ros2ExecServer:
+    """rclpy ActionServer around the core; one goal at a time, a new goal preempts."""
+
+    def __init__(self, action_type: Any, name: str, robot_name: str, *, controller: str | None,
+                 command_topic: str | None, state_topic: str | None, degrees: bool,
+                 stream_config: StreamConfig | None, feedback_rate: float = 50.0) -> None:
+        from rclpy.action import ActionServer, CancelResponse, GoalResponse
+
+        from sloshlab.execution.player import _endpoints
+        from sloshlab.robots import get_robot
+
+        self.robot = get_robot(robot_name)
+        self.cfg = stream_config or StreamConfig()
+        self.feedback_every = max(1, round(500.0 / feedback_rate))
+        self.sink, self.source, _, self._closers = _endpoints(
+            "ros2", joint_names=tuple(self.robot.joint_names), command_topic=command_topic,
+            state_topic=state_topic, controller=controller, degrees=degrees)
+        self._GoalResponse, self._CancelResponse = GoalResponse, CancelResponse
+        self._active: Streamer | None = None
+        self._prepared: dict[int, Any] = {}
+        self.server = ActionServer(node(), action_type, name, execute_callback=self._execute,
+                                   goal_callback=self._on_goal, cancel_callback=self._on_cancel)
+
+    def prepare(self, goal: Any, q_now: NDArray[np.float64]) -> tuple[int, str, Any]:
+        raise NotImplementedError
+
+    def make_result(self, code: int, text: str) -> Any:
+        raise NotImplementedError
+
+    def make_feedback(self, k: int, q: NDArray[np.float64], fb: JointState | None, prep: Any) -> Any:
+        raise NotImplementedError
+
+    def _on_goal(self, goal: Any) -> Any:
+        if self._active is not None:
+            self._active.abort("preempted by a new goal")
+        st = self.source.latest()
+        if st is None:
+            return self._GoalResponse.REJECT
+        code, _, prep = self.prepare(goal, st.ordered(self.robot.joint_names))
+        if code != 0:
+            return self._GoalResponse.REJECT
+        self._prepared[id(goal)] = prep
+        return self._GoalResponse.ACCEPT
+
+    def _on_cancel(self, _gh: Any) -> Any:
+        if self._active is not None:
+            self._active.cancel("canceled by the client")
+        return self._CancelResponse.ACCEPT
+
+    def _execute(self, gh: Any) -> Any:
+        prep = self._prepared.pop(id(gh.request), None)
+        if prep is None:
+            st = self.source.wait_for_state(1.0)
+            _, _, prep = self.prepare(gh.request, st.ordered(self.robot.joint_names))
+        streamer = Streamer(prep.trajectory, self.sink, self.robot, source=self.source, config=self.cfg)
+
+        def on_cycle(k: int, q: NDArray[np.float64], fb: JointState | None) -> None:
+            if k % self.feedback_every == 0:
+                gh.publish_feedback(self.make_feedback(k, q, fb, prep))
+
+        streamer.on_cycle = on_cycle
+        self._active = streamer
+        try:
+            res = streamer.run()
+        finally:
+            self._active = None
+        if res.status == "canceled":
+            gh.canceled()
+            return self.make_result(0, "canceled; the arm decelerated to rest")
+        if res.status == "aborted":
+            gh.abort()
+            return self.make_result(-5, res.reason)
+        gh.succeed()
+        return self.make_result(0, "")
+
+    def close(self) -> None:
+        """Destroy the action server and endpoints."""
+        self.server.destroy()
+        for c in self._closers:
+            c.close()
+
+
+class FollowJointTrajectoryServer(_Ros2ExecServer):
+    """control_msgs/action/FollowJointTrajectory with the ros2_control rules (:mod:`.jtc`)."""
+
+    def __init__(self, name: str = "/pos_joint_traj_controller/follow_joint_trajectory",
+                 robot_name: str = "smartsix", **kw: Any) -> None:
+        from control_msgs.action import FollowJointTrajectory
+
+        self.Action = FollowJointTrajectory
+        super().__init__(FollowJointTrajectory, name, robot_name, **kw)
+
+    def prepare(self, goal: Any, q_now: NDArray[np.float64]) -> tuple[int, str, Any]:
+        """Translate and apply :func:`.jtc.prepare_goal`."""
+        tr = goal.trajectory
+
+        def dur(d: Any) -> float:
+            return float(d.sec + 1e-9 * d.nanosec)
+
+        def tol(items: Sequence[Any]) -> dict[str, jtc.JointTolerance]:
+            return {t.name: jtc.JointTolerance(t.position, t.velocity, t.acceleration) for t in items}
+
+        g = jtc.TrajectoryGoal(
+            tuple(tr.joint_names), [dur(p.time_from_start) for p in tr.points],
+            [list(p.positions) for p in tr.points], [list(p.velocities) for p in tr.points],
+            [list(p.accelerations) for p in tr.points], tol(goal.path_tolerance),
+            tol(goal.goal_tolerance), dur(goal.goal_time_tolerance),
+            float(tr.header.stamp.sec + 1e-9 * tr.header.stamp.nanosec))
+        p = jtc.prepare_goal(g, self.robot, q_now, now=time.time())
+        return p.error_code, p.error_string, p
+
+    def make_result(self, code: int, text: str) -> Any:
+        """FollowJointTrajectory.Result."""
+        return self.Action.Result(error_code=code, error_string=text)
+
+    def make_feedback(self, k: int, q: NDArray[np.float64], fb: JointState | None, prep: Any) -> Any:
+        """FollowJointTrajectory.Feedback with desired/actual/error."""
+        from trajectory_msgs.msg import JointTrajectoryPoint
+
+        f = self.Action.Feedback(joint_names=list(self.robot.joint_names))
+        f.desired = JointTrajectoryPoint(positions=list(q))
+        if fb is not None:
+            a = fb.ordered(self.robot.joint_names)
+            f.actual = JointTrajectoryPoint(positions=list(a))
+            f.error = JointTrajectoryPoint(positions=list(q - a))
+        return f
+
+
+class EETrajectoryServer(_Ros2ExecServer):
+    """sloshlab_interfaces/action/ExecuteEETrajectory: the thesis' ROS 2 action (§3.2.3)."""
+
+    def __init__(self, name: str = "/execute_ee_trajectory", robot_name: str = "smartsix", *,
+                 tool: NDArray[np.float64] | None = None, **kw: Any) -> None:
+        from sloshlab_interfaces.action import ExecuteEETrajectory
+
+        self.Action = ExecuteEETrajectory
+        self.tool = tool
+        super().__init__(ExecuteEETrajectory, name, robot_name, **kw)
+
+    def prepare(self, goal: Any, q_now: NDArray[np.float64]) -> tuple[int, str, Any]:
+        """Null first pose, compose with FK, IK (:func:`.ee_action.plan_ee_goal`)."""
+        poses = np.array([[p.position.x, p.position.y, p.position.z, p.orientation.x,
+                           p.orientation.y, p.orientation.z, p.orientation.w] for p in goal.poses])
+        plan = ee_action.plan_ee_goal(self.robot, np.asarray(goal.time_from_start), poses.reshape(-1, 7),
+                                      q_now, tool=self.tool)
+        return plan.error_code, plan.error_string, plan
+
+    def make_result(self, code: int, text: str) -> Any:
+        """ExecuteEETrajectory.Result."""
+        return self.Action.Result(error_code=code, error_string=text)
+
+    def make_feedback(self, k: int, q: NDArray[np.float64], fb: JointState | None, prep: Any) -> Any:
+        """ExecuteEETrajectory.Feedback."""
+        f = self.Action.Feedback(index=k, time_from_start=k * prep.trajectory.dt,
+                                 desired_positions=list(q))
+        if fb is not None:
+            f.actual_positions = list(fb.ordered(self.robot.joint_names))
+        return f
