@@ -22,6 +22,7 @@ free loopback port, stopped at the end.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import signal
@@ -104,10 +105,8 @@ def _stop_roscore(proc: subprocess.Popen[bytes]) -> None:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
     for pid in children:
-        try:
+        with contextlib.suppress(ProcessLookupError):
             os.kill(int(pid), signal.SIGKILL)
-        except ProcessLookupError:
-            pass
 
 
 def run_one(backend: str, duration: float, tmp: Path, spin: float) -> dict[str, float]:

@@ -92,3 +92,27 @@ def test_joint_state_ordering_and_memory_endpoints():
     sink.send(np.zeros(6), 0.5)
     assert got == [0.5] and sink.q.shape == (1, 6)
     assert controller_commands_topic("/x/") == "/x/commands"
+
+
+def test_modules_import_without_the_optional_dependencies():
+    """``import sloshlab.execution.*`` needs none of rospy, cyclonedds, rclpy, mcap, rosbags."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "for m in ('rospy', 'cyclonedds', 'rclpy', 'mcap', 'rosbags', 'actionlib', 'genpy'):\n"
+        "    sys.modules[m] = None\n"
+        "import sloshlab.execution as e\n"
+        "from sloshlab.execution import core, streamer, jtc, ee_action, driver, driver_node, log, dds,"
+        " ros1, ros2, player, ros1_msgs, ros1_actions\n"
+        "print(e.Streamer.__name__, e.JointState.__name__)\n"
+        "try:\n"
+        "    dds.types()\n"
+        "except Exception as err:\n"
+        "    print(type(err).__name__, err)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert "Streamer JointState" in out.stdout
+    assert "MissingDependencyError" in out.stdout and 'pip install "sloshlab[ros]"' in out.stdout

@@ -6,7 +6,12 @@ import numpy as np
 import pytest
 
 from sloshlab.errors import BagError
-from sloshlab.execution.core import JointState, MemorySink, MemorySource, validate_trajectory
+from sloshlab.execution.core import (
+    JointState,
+    MemorySink,
+    MemorySource,
+    validate_trajectory,
+)
 from sloshlab.execution.log import ExperimentLog, read_log, summarize_log
 from sloshlab.execution.streamer import StreamConfig, Streamer
 

@@ -126,3 +126,18 @@ def test_ee_goal_cancel(servers, robot):
     t, poses = _ee_move(n=1501, dz=0.08)
     out = send_ee_goal(t, poses, ns="/act/ee", cancel_after=1.0, timeout=30)
     assert out.state == "PREEMPTED" and out.error_code == -6
+
+
+def test_ee_client_cli_sends_a_lab_csv(servers, robot, tmp_path):
+    from sloshlab.trajectory.io import write_ee_csv
+
+    t, poses = _ee_move(n=401, dz=-0.02)
+    path = write_ee_csv(tmp_path / "ee.csv", t, poses, layout="thesis")
+    env = dict(os.environ, PYTHONPATH=str(REPO / "src"))
+    pr = Procs(env)
+    try:
+        rc, out = pr.run("action", "ee-client", str(path), "--ns", "/act/ee", "--timeout", "30")
+    finally:
+        pr.close()
+    assert rc == 0, out
+    assert out.startswith("SUCCEEDED: error_code 0")

@@ -30,7 +30,7 @@ def test_joint_state_roundtrip(ros2_node, robot):
     from sloshlab.execution import ros2
 
     got = []
-    sub = ros2.JointStateSubscriber("/sloshlab_test/ros2_js", callback=got.append)
+    ros2.JointStateSubscriber("/sloshlab_test/ros2_js", callback=got.append)
     pub = ros2.JointStatePublisher("/sloshlab_test/ros2_js", robot.joint_names)
     pub.wait_for_subscribers(1, 10)
     for k in range(20):

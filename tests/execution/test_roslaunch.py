@@ -30,7 +30,12 @@ def _pids_with(text: str) -> list[int]:
     return pids
 
 
-def test_driver_side_launch_file(ros_master, ros_node, robot, tmp_path):
+@pytest.mark.parametrize("robot_node", [
+    "driver",
+    # the MuJoCo robot of sloshlab.simulation (issue 8) instead of the kinematic driver
+    pytest.param("mujoco", marks=pytest.mark.sim),
+])
+def test_driver_side_launch_file(ros_master, ros_node, robot, tmp_path, robot_node):
     assert shutil.which("roslaunch"), "roslaunch is missing (apt-get install python3-roslaunch)"
     # the node scripts start with '#!/usr/bin/env python3': make that this interpreter
     bindir = tmp_path / "bin"
@@ -46,6 +51,8 @@ def test_driver_side_launch_file(ros_master, ros_node, robot, tmp_path):
     cmd = ["roslaunch", "sloshlab_ros", "driver_side.launch", f"command_topic:={tag}/joint_command",
            f"state_topic:={tag}/joint_states", f"ee_action:={tag}/ee", f"fjt_action:={tag}/fjt",
            "overrun:=warn"]
+    if robot_node == "mujoco":
+        cmd.append("simulated_robot:=true")
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             start_new_session=True)
     try:
@@ -83,7 +90,7 @@ def test_driver_side_launch_file(ros_master, ros_node, robot, tmp_path):
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
             log, _ = proc.communicate()
-    assert "comau_smart_six_driver" in log, log
+    assert ("comau_smart_six_driver" if robot_node == "driver" else "simulated_robot") in log, log
     # roslaunch stopped every node it started
     end = time.monotonic() + 10
     while _pids_with(f"{tag}/joint_command") and time.monotonic() < end:

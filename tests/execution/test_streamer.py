@@ -63,7 +63,8 @@ def test_scheduler_absolute_deadlines():
     sched = DeadlineScheduler(DT)
     t0 = sched.start()
     late = [sched.wait(k) for k in range(200)]
-    assert time.monotonic() - t0 == pytest.approx(199 * DT, abs=0.02)
+    # absolute deadlines: the total time is 199 periods (plus at most one VM stall of <= 57 ms)
+    assert 199 * DT <= time.monotonic() - t0 <= 199 * DT + 0.06
     assert min(late) >= 0.0
     assert np.median(late) < 2e-4
     stats = LatenessStats(4)

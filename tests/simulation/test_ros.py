@@ -34,9 +34,15 @@ def _move(q0, dq, duration, dt=0.002):
     return t, q0[None, :] + s[:, None] * np.asarray(dq)[None, :]
 
 
-@pytest.fixture(params=["ros1", "dds"])
+@pytest.fixture(params=["ros1", "dds", pytest.param("ros2", marks=pytest.mark.ros2)])
 def sim_node(request, tmp_path):
     backend = request.param
+    if backend == "ros2":
+        from sloshlab.execution.ros2 import rclpy_available
+
+        ok, reason = rclpy_available()
+        if not ok:
+            pytest.skip(reason)
     env = dict(os.environ, PYTHONPATH=str(REPO / "src"))
     if backend == "ros1":
         env["ROS_MASTER_URI"] = request.getfixturevalue("ros_master")

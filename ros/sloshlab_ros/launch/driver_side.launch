@@ -40,7 +40,11 @@
         args="--robot $(arg robot) --deadline $(arg deadline_ms) $(arg _deg) --command-topic $(arg command_topic) --state-topic $(arg state_topic)"/>
 
   <node if="$(arg simulated_robot)" pkg="sloshlab_ros" type="sim_robot_node" name="simulated_robot"
-        output="screen" required="true" args="--robot $(arg robot) --start $(arg start)"/>
+        output="screen" required="true" args="--robot $(arg robot) --start $(arg start)">
+    <!-- the simulated robot serves the lab's topic names; the arguments rename them -->
+    <remap from="/comau_smart_six/joint_command" to="$(arg command_topic)"/>
+    <remap from="/comau_smart_six/joint_states" to="$(arg state_topic)"/>
+  </node>
 
   <node pkg="sloshlab_ros" type="ee_action_server" name="ee_action_server" output="screen"
         args="$(arg _stream) $(arg _srv_deg) --ns $(arg ee_action) --tool $(arg tool)"/>

@@ -35,7 +35,8 @@ camera with the arm, anything with the floor) or when the tracking error exceeds
 
 As a ROS node (no CSV): the simulated robot behind the thesis' topics, until Ctrl-C
   sloshlab simulate-robot --serve ros1 --start matrix2024     (needs a roscore)
-  sloshlab simulate-robot --serve dds  --q0 0,-0.1,-1.9,0,-1.8,3.14
+  sloshlab simulate-robot --serve dds  --q0 0,-0.1,-1.9,0,-1.8,3.14   (ROS 2 wire, no rclpy)
+  sloshlab simulate-robot --serve ros2 --start matrix2024   (rclpy, from a ROS 2 install)
 listens on /comau_smart_six/joint_command (sensor_msgs/JointState) and
 /<controller>/commands (std_msgs/Float64MultiArray; default controller
 comau_smartsix5_position_controller or comau_racer5_080_position_controller) and
@@ -73,7 +74,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     p.add_argument("--max-error", type=float, default=None,
                    help="fail (exit 3) if a joint error exceeds this [deg]")
     g = p.add_argument_group("ROS node (--serve)")
-    g.add_argument("--serve", choices=("ros1", "dds"), default=None,
+    g.add_argument("--serve", choices=("ros1", "dds", "ros2"), default=None,
                    help="run as the simulated robot's ROS node on this transport")
     g.add_argument("--start", default=None, metavar="NAME",
                    help="initial configuration by name (e.g. matrix2024, rotdec, tilting)")

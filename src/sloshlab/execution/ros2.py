@@ -37,6 +37,7 @@ __all__ = [
     "JointStateSubscriber",
     "node",
     "rclpy_available",
+    "send_fjt_goal",
     "shutdown",
 ]
 
@@ -400,3 +401,47 @@ class EETrajectoryServer(_Ros2ExecServer):
         if fb is not None:
             f.actual_positions = list(fb.ordered(self.robot.joint_names))
         return f
+
+
+def send_fjt_goal(
+    t: Sequence[float] | NDArray[np.float64],
+    q: NDArray[np.float64],
+    *,
+    joint_names: Sequence[str],
+    name: str = "/pos_joint_traj_controller/follow_joint_trajectory",
+    timeout: float = 60.0,
+) -> tuple[bool, int, str]:
+    """Send a FollowJointTrajectory goal with rclpy; return ``(accepted, error_code, error_string)``."""
+    from control_msgs.action import FollowJointTrajectory
+    from rclpy.action import ActionClient
+    from trajectory_msgs.msg import JointTrajectoryPoint
+
+    n = node()
+    client = ActionClient(n, FollowJointTrajectory, name)
+    if not client.wait_for_server(timeout_sec=min(timeout, 10.0)):
+        msg = f"no FollowJointTrajectory server at {name}"
+        raise RosError(msg)
+    goal = FollowJointTrajectory.Goal()
+    goal.trajectory.joint_names = list(joint_names)
+    for tk, qk in zip(t, q, strict=True):
+        pt = JointTrajectoryPoint(positions=[float(x) for x in qk])
+        pt.time_from_start.sec = int(tk)
+        pt.time_from_start.nanosec = int(round((float(tk) - int(tk)) * 1e9))
+        goal.trajectory.points.append(pt)
+    end = time.monotonic() + timeout
+
+    def wait(fut: Any) -> Any:
+        while not fut.done():
+            if time.monotonic() > end:
+                msg = f"the goal on {name} did not finish within {timeout:g} s"
+                raise RosError(msg)
+            time.sleep(0.005)
+        return fut.result()
+
+    handle = wait(client.send_goal_async(goal))
+    if not handle.accepted:
+        client.destroy()
+        return False, jtc.INVALID_GOAL, "rejected"
+    res = wait(handle.get_result_async()).result
+    client.destroy()
+    return True, int(res.error_code), str(res.error_string)

@@ -2,7 +2,8 @@
 
 :class:`SimulatedRobotNode` puts a :class:`~sloshlab.simulation.RobotSimulator` behind
 the topics the real set-up has, using the transports of :mod:`sloshlab.execution`
-(``ros1``: Debian's rospy; ``dds``: Cyclone DDS with ROS 2 names and CDR types):
+(``ros1``: Debian's rospy; ``dds``: Cyclone DDS with ROS 2 names and CDR types;
+``ros2``: rclpy, where a ROS 2 distribution provides it -- not testable on this machine):
 
 ==========================================  ===============================  ==========
 topic                                       type                             direction
@@ -56,7 +57,7 @@ DEFAULT_CONTROLLERS = {
     "smartsix": "comau_smartsix5_position_controller",
     "racer5": "comau_racer5_080_position_controller",
 }
-Backend = Literal["ros1", "dds"]
+Backend = Literal["ros1", "dds", "ros2"]
 
 
 class SimulatedRobotNode:
@@ -66,7 +67,7 @@ class SimulatedRobotNode:
     ----------
     robot : RobotModel or str
         The arm or its name.
-    backend : {"ros1", "dds"}
+    backend : {"ros1", "dds", "ros2"}
         Transport module of :mod:`sloshlab.execution` to use.
     q0 : array-like, shape (6,), optional
         Initial configuration [rad] (default the robot's home).
@@ -91,8 +92,8 @@ class SimulatedRobotNode:
                  controller: str | None = None, driver: bool = True, rate: float = 500.0,
                  tool: Tool | npt.ArrayLike | None = None,
                  support: ContainerSupport | None = DEFAULT_SUPPORT, record: bool = True) -> None:
-        if backend not in ("ros1", "dds"):
-            msg = f"backend must be 'ros1' or 'dds', got {backend!r}"
+        if backend not in ("ros1", "dds", "ros2"):
+            msg = f"backend must be 'ros1', 'dds' or 'ros2', got {backend!r}"
             raise ConfigError(msg)
         if mode not in ("actuated", "kinematic"):
             msg = f"mode must be 'actuated' or 'kinematic', got {mode!r}"
