@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-pytestmark = pytest.mark.vision
+pytestmark = [pytest.mark.vision, pytest.mark.slow]
 
 
 def test_measure_cli_writes_csv_and_plot(tmp_path: Path, experiment: Any,

@@ -1,4 +1,4 @@
-"""``sloshlab demo``: the main job on the embedded default."""
+"""``sloshlab demo``: the main job, a virtual experiment on the embedded default."""
 
 from __future__ import annotations
 
@@ -9,55 +9,60 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add the ``demo`` subcommand."""
     p = sub.add_parser(
         "demo",
-        help="run the main job on the embedded default data",
+        help="run the main job: a virtual experiment on the embedded default",
         description=(
-            "Run the main job on the embedded default: the thesis' Chapter-4 test motions "
-            "(vendored lab files) solved on the Smart SiX from their start configurations, "
-            "checked (continuity, limits, joint speeds with safety factor 2), written as "
-            "joint CSVs, with a summary table."
+            "Run the virtual experiment on the thesis' Chapter-4 test motions: generate "
+            "them, solve them on the Smart SiX from their start configurations, check "
+            "them (continuity, limits, joint speeds with safety factor 2), execute them "
+            "on the simulated robot (MuJoCo), predict the sloshing with every model from "
+            "the achieved container motion, then film one motion with both support "
+            "cameras (synthetic liquid following the multi-mode reference), measure the "
+            "sloshing height from the two videos and compare the models with it. "
+            "Writes joints/, predictions/, videos/, report/ and summary.csv."
         ),
     )
-    p.add_argument(
-        "-o",
-        "--output",
-        default="demo-output",
-        help="output folder (default: demo-output)",
-    )
+    p.add_argument("-o", "--output", default="demo-output",
+                   help="output folder (default: demo-output)")
+    p.add_argument("--no-film", action="store_true",
+                   help="skip rendering, measuring and comparing (stages 6-7)")
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
     import time
 
-    import numpy as np
+    from sloshlab.experiment import DEMO_MODELS, run_demo
 
-    from sloshlab.experiment import run_demo
-
-    t0 = time.perf_counter()
-    results = run_demo(args.output)
-    print(
-        "sloshlab demo: robot-side planning check of the thesis Chapter-4 test motions "
-        "on the Comau Smart SiX (tool: container TCP 80 mm along flange z)"
-    )
-    print(
-        f"{'motion':<52} {'family':<13} {'dur[s]':>6} {'status':>6} {'v/(vmax/2)':>10}  worst offender"
-    )
-    for r in results:
-        if r.report is not None:
-            ratio = float(np.max(r.report.max_speed / r.report.speed_limit))
-            worst = r.report.failures[0] if r.report.failures else "-"
-        else:
-            ratio, worst = float("nan"), r.error
-        print(
-            f"{r.name:<52} {r.family:<13} {r.duration:6.2f} {r.status:>6} {ratio:10.2f}  {worst[:90]}"
-        )
-    n_pass = sum(r.status == "PASS" for r in results)
-    print(
-        f"{n_pass}/{len(results)} motions pass every check; joint CSVs and summary.csv in "
-        f"{args.output}/ ({time.perf_counter() - t0:.1f} s)"
-    )
-    print(
-        "Not part of this demo yet: sloshing prediction, simulated execution, camera "
-        "rendering and measurement."
-    )
+    t_start = time.perf_counter()
+    print("sloshlab demo: virtual experiment, Comau Smart SiX, container R = 49 mm, "
+          "h = 80 mm, TCP 80 mm along the flange z axis")
+    demo = run_demo(args.output, film=not args.no_film, log=lambda s: print(f"- {s}", flush=True))
+    print()
+    hdr = " ".join(f"{m:>6}" for m in DEMO_MODELS)
+    print(f"{'motion':<52} {'status':>6} {'v/(vmax/2)':>10} {'track':>7}  peak eta [mm]: {hdr}")
+    print(f"{'':<52} {'':>6} {'':>10} {'[mm]':>7}  {'':14}")
+    for r in demo.motions:
+        peaks = " ".join(f"{1e3 * r.peaks.get(m, float('nan')):6.1f}" for m in DEMO_MODELS)
+        print(f"{r.name:<52} {r.status:>6} {r.worst_speed_ratio:10.2f} "
+              f"{1e3 * r.tracking_max_tcp:7.3f}  {'':14}{peaks}")
+    n_pass = sum(r.status == "PASS" for r in demo.motions)
+    print(f"{n_pass}/{len(demo.motions)} motions pass every check (IK continuity, joint limits, "
+          "v_max/2, no collision in simulation); failures are listed in summary.csv")
+    if demo.filmed:
+        print()
+        print(f"filmed {demo.filmed}: measured from the two videos with "
+              f"{1e3 * demo.measurement_rms:.2f} mm RMS against the rendered surface, "
+              f"audio sync error {1e3 * demo.sync_error:.3f} ms")
+        print(f"{'model':<10} {'shift [s]':>9} {'E%':>8} {'E_mm':>7} {'RMSE [mm]':>9}")
+        for row in demo.comparison_rows:
+            print(f"{row['model']:<10} {float(row['shift_s']):9.3f} {float(row['E_pct']):8.1f} "
+                  f"{float(row['E_mm']):7.2f} {float(row['rmse_mm']):9.2f}")
+        print("(the virtual liquid is the multimode reference: its row is the measurement "
+              "chain's error; the others are each model's distance from potential theory)")
+    for line in demo.skipped:
+        print(f"skipped: {line}")
+    stages = ", ".join(f"{k} {v:.1f} s" for k, v in demo.stage_times.items())
+    print(f"\nwritten to {args.output}/ in {time.perf_counter() - t_start:.1f} s ({stages})")
+    if demo.report_html:
+        print(f"report: {demo.report_html}")
     return 0

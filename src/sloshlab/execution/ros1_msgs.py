@@ -102,6 +102,13 @@ def ensure_generated(out: Path | None = None) -> Path:
     """
     import_rospy()
     root = out or _cache_root()
+    if out is None:
+        try:
+            root.parent.mkdir(parents=True, exist_ok=True)
+        except OSError:  # no writable home: use the temporary folder
+            import tempfile
+
+            root = Path(tempfile.gettempdir()) / f"sloshlab-ros1-msgs-{os.getuid()}" / root.name
     with _LOCK:
         stamp = root / ".complete"
         if not stamp.is_file():

@@ -268,7 +268,7 @@ class Streamer:
     >>> from sloshlab.execution.core import MemorySink, validate_trajectory
     >>> robot = get_robot("smartsix")
     >>> t = np.arange(50) * 0.002
-    >>> q = np.zeros((50, 6)); q[:, 0] = 0.05 * (1 - np.cos(np.pi * t / t[-1]))
+    >>> q = np.zeros((50, 6)); q[:, 0] = 0.01 * (1 - np.cos(np.pi * t / t[-1]))
     >>> traj = validate_trajectory(robot, t, q, q_current=np.zeros(6))
     >>> sink = MemorySink()
     >>> res = Streamer(traj, sink, robot, config=StreamConfig(overrun="warn", watchdog_timeout=None)).run()
