@@ -25,10 +25,6 @@ if [ "${#missing[@]}" -gt 0 ]; then
         echo "setup: run 'sudo apt-get install ${missing[*]}' (tests needing them will fail)" >&2
     fi
 fi
-if [ -x scripts/setup-ros.sh ]; then
-    scripts/setup-ros.sh
-fi
-
 # 2. Virtual environment and Python packages.
 if [ ! -x "$VENV/bin/python" ]; then
     echo "setup: creating $VENV"
@@ -39,5 +35,15 @@ if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
     "$VENV/bin/python" -m pip install -q --upgrade "pip>=25.1"
     "$VENV/bin/python" -m pip install -q -e ".[all]" --group dev
     touch "$stamp"
+fi
+# 3. ROS 1 glue (Debian's rospy visible from the venv, generated message classes).
+if [ -x scripts/setup-ros.sh ]; then
+    scripts/setup-ros.sh
+fi
+# 4. Compile the numba kernels of the sloshing models once, so the first demo is fast.
+if [ ! -f "$VENV/.sloshlab-warm" ] || [ "$stamp" -nt "$VENV/.sloshlab-warm" ]; then
+    echo "setup: compiling the sloshing-model kernels (once, about 30 s)"
+    "$VENV/bin/python" -c 'from sloshlab.experiment import warm_up; warm_up()'
+    touch "$VENV/.sloshlab-warm"
 fi
 echo "setup: ready ($("$VENV/bin/python" -c 'import sloshlab; print("sloshlab", sloshlab.__version__)'))"

@@ -53,12 +53,13 @@ __all__ = [
     "DemoResult",
     "MotionResult",
     "run_demo",
+    "warm_up",
 ]
 
 #: The lab's container TCP: 80 mm along the flange z axis [m].
 LAB_TOOL_OFFSET = (0.0, 0.0, 0.08)
 #: Models the demo predicts (thesis names plus the multi-mode reference).
-DEMO_MODELS = ("P1", "P2", "L1", "L2", "NL1", "NL2", "multimode")
+DEMO_MODELS = ("P1", "P2", "L1", "L2", "NL1", "NL2", "Ptilt", "Ltilt", "NLtilt", "multimode")
 #: The motion the demo films: the only Chapter-4 motion inside every limit.
 FILMED_MOTION = "TRASL_ROT_DEC_distanza_asse_0.3[m]_angolo_3.1416[rad]"
 #: Rest appended after the filmed motion so the videos show the free decay [s].
@@ -347,3 +348,19 @@ def _write_summary(path: Path, results: list[MotionResult], models: tuple[str, .
                         f"{margin:.2f}", f"{r.tracking_max_joint:.3g}",
                         f"{r.tracking_max_tcp:.3g}", r.collided,
                         *[f"{r.peaks.get(m, float('nan')):.5f}" for m in models], detail])
+
+
+def warm_up(models: tuple[str, ...] = DEMO_MODELS) -> None:
+    """Compile (and cache) the numba kernels of the demo's sloshing models.
+
+    Called once by ``scripts/setup.sh`` so that the first ``sloshlab demo`` does not
+    spend half a minute compiling.
+    """
+    from sloshlab.sloshing import Container, motion_from_arrays, predict
+
+    t = np.arange(200) * 0.002
+    acc = np.zeros((200, 3))
+    acc[20:60, 1] = 1.0
+    motion = motion_from_arrays(t, acc)
+    for model in models:
+        predict(motion, Container(), model)

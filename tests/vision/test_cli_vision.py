@@ -19,7 +19,8 @@ def test_measure_cli_writes_csv_and_plot(tmp_path: Path, experiment: Any,
     out, png = tmp_path / "measured.csv", tmp_path / "eta.png"
     rc = main(["measure", str(experiment.directory), "-o", str(out), "--plot", str(png)])
     assert rc == 0
-    rows = list(csv.DictReader(out.open()))
+    with out.open() as f:
+        rows = list(csv.DictReader(f))
     assert list(rows[0]) == ["t", "eta", "peak_x", "peak_y", "peak_z", "confidence", "flags"]
     t = np.array([float(r["t"]) for r in rows])
     eta = np.array([float(r["eta"]) for r in rows])

@@ -350,18 +350,8 @@ def _camera_pass(
     progress: bool,
     largest_blob: bool,
 ) -> _CameraTrack:
-    from sloshlab.frames import invert_transforms
-    from sloshlab.vision.cameras import (
-        estimate_marker_pose,
-        read_intrinsics,
-        read_marker_pose,
-    )
-    from sloshlab.vision.segment import (
-        THESIS_THRESHOLDS,
-        LiquidSegmenter,
-        calibrate_thresholds,
-    )
-    from sloshlab.vision.video import RoiConverter, frame_gray, iter_frames, probe_video
+    from sloshlab.vision.cameras import read_intrinsics
+    from sloshlab.vision.video import iter_frames, probe_video
 
     intr = read_intrinsics(cam.intrinsics)
     info = probe_video(cam.video)
@@ -371,8 +361,34 @@ def _camera_pass(
             f"are for {intr.width}x{intr.height}"
         )
         raise DataFileError(msg)
+    frames = iter_frames(cam.video)
+    try:
+        return _camera_pass_impl(cam, setup, thresholds_mode, progress, largest_blob, intr,
+                                 info, frames)
+    finally:
+        frames.close()  # closes the file, also when calibration fails
+
+
+def _camera_pass_impl(
+    cam: CameraSetup,
+    setup: ExperimentSetup,
+    thresholds_mode: str,
+    progress: bool,
+    largest_blob: bool,
+    intr: CameraIntrinsics,
+    info: Any,
+    frames: Any,
+) -> _CameraTrack:
+    from sloshlab.frames import invert_transforms
+    from sloshlab.vision.cameras import estimate_marker_pose, read_marker_pose
+    from sloshlab.vision.segment import (
+        THESIS_THRESHOLDS,
+        LiquidSegmenter,
+        calibrate_thresholds,
+    )
+    from sloshlab.vision.video import RoiConverter, frame_gray
+
     n_rest = setup.rest_frames
-    frames = iter_frames(cam.video)  # a generator: closed in the finally below
     head: list[tuple[float, Any]] = []
     for item in frames:
         head.append(item)
@@ -442,7 +458,6 @@ def _camera_pass(
         for t, fr in frames:
             consume(t, conv(fr))
     finally:
-        frames.close()
         if bar is not None:
             bar.close()
     return _CameraTrack(
