@@ -16,6 +16,8 @@ machine unless the user configures it.
 
 from __future__ import annotations
 
+import abc
+
 import math
 import os
 import threading
@@ -203,7 +205,7 @@ class CommandArrayPublisher(_Writer):
         self._writer.write(self._T.Float64MultiArray_(data=[float(x) for x in q]))
 
 
-class _Reader:
+class _Reader(abc.ABC):
     def __init__(self, topic: str, idl_type: Any) -> None:
         from cyclonedds.core import Listener
         from cyclonedds.sub import DataReader
@@ -225,8 +227,9 @@ class _Reader:
             self.count += 1
             self._handle(sample, rx)
 
-    def _handle(self, sample: Any, rx: float) -> None:  # pragma: no cover - overridden
-        raise NotImplementedError
+    @abc.abstractmethod
+    def _handle(self, sample: Any, rx: float) -> None:
+        """Implemented by each concrete server or reader."""
 
     def close(self) -> None:
         """Stop delivering samples."""

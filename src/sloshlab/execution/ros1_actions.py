@@ -20,6 +20,8 @@ start-up race (wait for the server, for the goal subscriber and for a status mes
 
 from __future__ import annotations
 
+import abc
+
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -58,7 +60,7 @@ def _actionlib() -> Any:
     return actionlib
 
 
-class _ExecServer:
+class _ExecServer(abc.ABC):
     """Common goal handling of the two servers (subclasses prepare goals and results)."""
 
     action_cls: Any = None
@@ -92,14 +94,17 @@ class _ExecServer:
         self.server.start()
 
     # -- to be provided by subclasses
+    @abc.abstractmethod
     def prepare(self, goal: Any, q_now: NDArray[np.float64]) -> tuple[int, str, Any]:
-        raise NotImplementedError
+        """Implemented by each concrete server or reader."""
 
+    @abc.abstractmethod
     def result(self, code: int, text: str, progress: float) -> Any:
-        raise NotImplementedError
+        """Implemented by each concrete server or reader."""
 
+    @abc.abstractmethod
     def feedback(self, k: int, desired: NDArray[np.float64], actual: JointState | None, prepared: Any) -> Any:
-        raise NotImplementedError
+        """Implemented by each concrete server or reader."""
 
     def after_stream(self, res: StreamResult, prepared: Any) -> tuple[int, str]:
         return 0, ""

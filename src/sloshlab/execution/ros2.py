@@ -14,6 +14,8 @@ built with colcon); FollowJointTrajectory uses the distribution's ``control_msgs
 
 from __future__ import annotations
 
+import abc
+
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -243,7 +245,7 @@ class CommandArraySubscriber:
         self._node.destroy_subscription(self._sub)
 
 
-class _Ros2ExecServer:
+class _Ros2ExecServer(abc.ABC):
     """rclpy ActionServer around the core; one goal at a time, a new goal preempts."""
 
     def __init__(self, action_type: Any, name: str, robot_name: str, *, controller: str | None,
@@ -266,14 +268,17 @@ class _Ros2ExecServer:
         self.server = ActionServer(node(), action_type, name, execute_callback=self._execute,
                                    goal_callback=self._on_goal, cancel_callback=self._on_cancel)
 
+    @abc.abstractmethod
     def prepare(self, goal: Any, q_now: NDArray[np.float64]) -> tuple[int, str, Any]:
-        raise NotImplementedError
+        """Implemented by each concrete server or reader."""
 
+    @abc.abstractmethod
     def make_result(self, code: int, text: str) -> Any:
-        raise NotImplementedError
+        """Implemented by each concrete server or reader."""
 
+    @abc.abstractmethod
     def make_feedback(self, k: int, q: NDArray[np.float64], fb: JointState | None, prep: Any) -> Any:
-        raise NotImplementedError
+        """Implemented by each concrete server or reader."""
 
     def _on_goal(self, goal: Any) -> Any:
         if self._active is not None:

@@ -409,9 +409,6 @@ class Streamer:
         except Exception as err:  # a transport failed mid-stream: report, do not hide
             msg = f"streaming failed at cycle {k}: {type(err).__name__}: {err}"
             raise ExecutionError(msg) from err
-        if stop_k is not None and s >= t_end and rate > 0.0:
-            # The path ended while braking: it ends at the trajectory's last sample.
-            pass
         return StreamResult(status=status, reason=reason, n_sent=k, final_q=q_cmd, progress=s,
                             stats=self.stats.summary(), stop_started=stop_k)
 

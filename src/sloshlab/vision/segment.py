@@ -164,6 +164,10 @@ class LiquidSegmenter:
         self.origin = (int(origin[0]), int(origin[1]))
         self._close: NDArray[np.uint8] | None = None
         self._ref_idx = None if reference is None else np.flatnonzero(reference.ravel())
+        if self._ref_idx is not None and self._ref_idx.size > 512:
+            # an evenly spread subset is enough for a median, and 5x cheaper
+            pick = np.linspace(0, self._ref_idx.size - 1, 512).round().astype(np.int64)
+            self._ref_idx = self._ref_idx[pick]
         shift = (np.arange(256) - thresholds.hue_center + 90.0) % 180.0
         lut = np.empty((256, 1, 3), np.uint8)
         lut[:, 0, 0] = np.where(np.arange(256) < 180, np.round(shift), 0).astype(np.uint8)

@@ -126,7 +126,6 @@ def fit_planes(
     huber: float = 1.5,
     min_scale: float = 2e-4,
     min_points: int = 8,
-    edge_depth: float = 0.0,
 ) -> PlaneFit:
     """Fit the surface plane per frame to upper-edge rays of one or more cameras.
 
@@ -156,16 +155,12 @@ def fit_planes(
     PlaneFit
     """
     pts = []
-    units = []
     for origin, dirs in cams:
         near, far, off = wall_intersections(origin, dirs, radius)
         keep = off < max_offset
         near[~keep] = np.nan
         far[~keep] = np.nan
         pts.append((np.asarray(origin, float), near, far))
-        dn = np.asarray(dirs, dtype=np.float64)
-        units.append(dn / np.linalg.norm(dn, axis=-1, keepdims=True))
-    ux, uy, uz = (np.concatenate([u[..., i] for u in units], axis=1) for i in range(3))
     n = pts[0][1].shape[0]
     coef = np.broadcast_to(np.asarray(init, dtype=np.float64), (n, 3)).copy()
     x = y = z = w = None
@@ -179,9 +174,6 @@ def fit_planes(
             ys.append(sel[..., 1])
             zs.append(sel[..., 2])
         x, y, z = (np.concatenate(v, axis=1) for v in (xs, ys, zs))
-        if edge_depth:
-            q = np.abs(uz - coef[:, 1:2] * ux - coef[:, 2:3] * uy)
-            z = z + edge_depth * q
         valid = np.isfinite(z)
         xv, yv, zv = (np.where(valid, v, 0.0) for v in (x, y, z))
         pred = coef[:, :1] + coef[:, 1:2] * xv + coef[:, 2:3] * yv

@@ -232,7 +232,8 @@ def _frame_time(fr: Any, path: str | Path, n: int) -> float:
     if fr.pts is None or fr.time_base is None:
         msg = f"{path}: frame {n} has no timestamp (pts); cannot place it in time"
         raise DataFileError(msg)
-    return float(fr.pts * fr.time_base)
+    tb = fr.time_base
+    return float(fr.pts * tb.numerator / tb.denominator)  # no Fraction arithmetic
 
 
 def iter_roi_frames(
