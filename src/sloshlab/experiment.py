@@ -238,7 +238,7 @@ class _SurfaceTable:
     slopes: NDArray[np.float64]
 
 
-def _make_surface_class() -> type:
+def _make_surface_class() -> Any:
     from sloshlab.vision.synthetic import SurfaceMotion
 
     @dataclass(frozen=True)

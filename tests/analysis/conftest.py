@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import pytest
-from tests.analysis.slosh_signals import oscillator_series
 
 from sloshlab.analysis import Series
+from tests.analysis.slosh_signals import oscillator_series
 
 
 @pytest.fixture

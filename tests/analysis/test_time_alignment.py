@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from tests.analysis.slosh_signals import camera_copy, oscillator_series
 
 from sloshlab.analysis import (
     AlignmentError,
@@ -18,6 +17,7 @@ from sloshlab.analysis import (
     thesis_peak_window,
 )
 from sloshlab.errors import ConfigError
+from tests.analysis.slosh_signals import camera_copy, oscillator_series
 
 #: Required accuracy of the default alignment (issue 6) [s].
 ATOL_SHIFT = 2e-3

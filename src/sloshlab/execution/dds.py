@@ -17,7 +17,6 @@ machine unless the user configures it.
 from __future__ import annotations
 
 import abc
-
 import math
 import os
 import threading

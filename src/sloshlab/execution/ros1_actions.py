@@ -21,7 +21,6 @@ start-up race (wait for the server, for the goal subscriber and for a status mes
 from __future__ import annotations
 
 import abc
-
 import threading
 import time
 from collections.abc import Callable, Sequence

@@ -15,7 +15,6 @@ built with colcon); FollowJointTrajectory uses the distribution's ``control_msgs
 from __future__ import annotations
 
 import abc
-
 import threading
 import time
 from collections.abc import Callable, Sequence
