@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from sloshlab.robots import fk_dh, get_robot
-from sloshlab.robots.kinematics import _fk_batched, _ik_batched
+from sloshlab.robots.kinematics import _fk_batched, _ik_batched, _ik_numpy_batched
 
 
 def best_of(fn, repeat: int) -> float:
@@ -46,13 +46,16 @@ def main() -> None:
     print(
         f"numpy {np.__version__}, OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', '-')}"
     )
+    _ik_batched(robot, T[:10])  # compile (or load from the numba cache) first
     t_ik = best_of(lambda: _ik_batched(robot, T), args.repeat)
+    t_ik_np = best_of(lambda: _ik_numpy_batched(robot, T), args.repeat)
     t_ik_pub = best_of(lambda: robot.ik(T), args.repeat)
     t_fk = best_of(lambda: _fk_batched(robot, q, F), args.repeat)
     t_fk_pub = best_of(lambda: robot.fk(q), args.repeat)
     t_fk_dh = best_of(lambda: fk_dh(robot, q), max(1, args.repeat // 2))
     rows = [
-        ("sloshlab IK, all 8 branches (core)", t_ik),
+        ("sloshlab IK, all 8 branches (compiled core)", t_ik),
+        ("sloshlab IK, all 8 branches (NumPy reference)", t_ik_np),
         ("sloshlab IK, all 8 branches (with input checks)", t_ik_pub),
         ("sloshlab FK closed form (core)", t_fk),
         ("sloshlab FK closed form (with input checks)", t_fk_pub),

@@ -26,6 +26,36 @@ def _first_bad(mask: NDArray[np.bool_]) -> tuple[int, ...]:
     return tuple(int(i) for i in np.argwhere(mask)[0])
 
 
+def _rotation_defect(
+    R: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``max |R^T R - I|`` and ``det R`` from the column dot products (no matmul)."""
+    c0, c1, c2 = R[..., :, 0], R[..., :, 1], R[..., :, 2]
+
+    def dot(u: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
+        return u[..., 0] * v[..., 0] + u[..., 1] * v[..., 1] + u[..., 2] * v[..., 2]
+
+    ortho = np.maximum.reduce(
+        [
+            np.abs(dot(c0, c0) - 1.0),
+            np.abs(dot(c1, c1) - 1.0),
+            np.abs(dot(c2, c2) - 1.0),
+            np.abs(dot(c0, c1)),
+            np.abs(dot(c0, c2)),
+            np.abs(dot(c1, c2)),
+        ]
+    )
+    cross = np.stack(
+        [
+            c1[..., 1] * c2[..., 2] - c1[..., 2] * c2[..., 1],
+            c1[..., 2] * c2[..., 0] - c1[..., 0] * c2[..., 2],
+            c1[..., 0] * c2[..., 1] - c1[..., 1] * c2[..., 0],
+        ],
+        axis=-1,
+    )
+    return np.asarray(ortho, dtype=np.float64), dot(c0, cross)
+
+
 def check_finite(x: npt.ArrayLike, *, name: str = "array") -> NDArray[np.float64]:
     """Coerce to float64 and refuse NaN or infinity, naming the first bad element."""
     arr = np.asarray(x, dtype=np.float64)
@@ -99,9 +129,7 @@ def check_transforms(
         where = _first_bad(bottom > 1e-12)
         msg = f"{name} {where} has bottom row {arr[where][3]}; expected [0, 0, 0, 1]"
         raise ShapeError(msg)
-    R = arr[..., :3, :3]
-    ortho = np.abs(np.swapaxes(R, -1, -2) @ R - np.eye(3)).max(axis=(-2, -1))
-    det = np.linalg.det(R)
+    ortho, det = _rotation_defect(arr[..., :3, :3])
     bad = (ortho > ROTATION_TOL) | (np.abs(det - 1.0) > ROTATION_TOL)
     if bad.any():
         where = _first_bad(bad)

@@ -59,7 +59,18 @@ __all__ = [
 #: The lab's container TCP: 80 mm along the flange z axis [m].
 LAB_TOOL_OFFSET = (0.0, 0.0, 0.08)
 #: Models the demo predicts (thesis names plus the multi-mode reference).
-DEMO_MODELS = ("P1", "P2", "L1", "L2", "NL1", "NL2", "Ptilt", "Ltilt", "NLtilt", "multimode")
+DEMO_MODELS = (
+    "P1",
+    "P2",
+    "L1",
+    "L2",
+    "NL1",
+    "NL2",
+    "Ptilt",
+    "Ltilt",
+    "NLtilt",
+    "multimode",
+)
 #: The motion the demo films: the only Chapter-4 motion inside every limit.
 FILMED_MOTION = "TRASL_ROT_DEC_distanza_asse_0.3[m]_angolo_3.1416[rad]"
 #: Rest appended after the filmed motion so the videos show the free decay [s].
@@ -125,7 +136,9 @@ def _plan(robot_name: str) -> dict[str, Any]:
     return thesis_family_motions()
 
 
-def _solve_and_check(out: Path, motions: dict[str, Any], robot_name: str) -> list[MotionResult]:
+def _solve_and_check(
+    out: Path, motions: dict[str, Any], robot_name: str
+) -> list[MotionResult]:
     robot = get_robot(robot_name)
     tool = Tool.from_offset(LAB_TOOL_OFFSET)
     lab_files = {p.stem: p for p in thesis_family_files()}
@@ -133,15 +146,27 @@ def _solve_and_check(out: Path, motions: dict[str, Any], robot_name: str) -> lis
     for name, motion in motions.items():
         start = motion.start_configuration or ""
         ee = motion.to_ee_trajectory()
-        res = MotionResult(name=name, family=thesis_family_of(name), start=start,
-                           n_samples=len(ee.t), duration=ee.duration)
+        res = MotionResult(
+            name=name,
+            family=thesis_family_of(name),
+            start=start,
+            n_samples=len(ee.t),
+            duration=ee.duration,
+        )
         if name in lab_files:
             lab = read_ee_csv(lab_files[name])
             if lab.pose.shape == ee.pose.shape:
-                res.lab_file_deviation = float(np.abs(lab.pose[:, :3] - ee.pose[:, :3]).max())
+                res.lab_file_deviation = float(
+                    np.abs(lab.pose[:, :3] - ee.pose[:, :3]).max()
+                )
         try:
-            jp = solve_relative_tcp_path(robot, ee.transforms(), robot.start_configurations[start],
-                                         tool=tool.flange2tcp, t=ee.t)
+            jp = solve_relative_tcp_path(
+                robot,
+                ee.transforms(),
+                robot.start_configurations[start],
+                tool=tool.flange2tcp,
+                t=ee.t,
+            )
         except IKError as err:
             res.error = str(err)
             results.append(res)
@@ -154,8 +179,9 @@ def _solve_and_check(out: Path, motions: dict[str, Any], robot_name: str) -> lis
     return results
 
 
-def _execute_and_predict(out: Path, results: list[MotionResult], robot_name: str,
-                         models: tuple[str, ...]) -> dict[str, Any]:
+def _execute_and_predict(
+    out: Path, results: list[MotionResult], robot_name: str, models: tuple[str, ...]
+) -> dict[str, Any]:
     """Run every solved motion on the simulated arm and predict sloshing from it."""
     from sloshlab.simulation import simulate_joint_trajectory
     from sloshlab.sloshing import Container, motion_from_ee, predict
@@ -165,8 +191,13 @@ def _execute_and_predict(out: Path, results: list[MotionResult], robot_name: str
     for res in results:
         if res.q is None or res.t is None:
             continue
-        run = simulate_joint_trajectory(robot_name, res.t, res.q, mode="actuated",
-                                        tool=Tool.from_offset(LAB_TOOL_OFFSET))
+        run = simulate_joint_trajectory(
+            robot_name,
+            res.t,
+            res.q,
+            mode="actuated",
+            tool=Tool.from_offset(LAB_TOOL_OFFSET),
+        )
         res.tracking_max_joint = float(run.tracking.max_joint_error)
         res.tracking_max_tcp = float(run.tracking.max_position_error)
         res.collided = run.collided
@@ -179,14 +210,26 @@ def _execute_and_predict(out: Path, results: list[MotionResult], robot_name: str
             columns[f"eta_{model}"] = pred.eta
         path = out / "predictions" / f"{res.name}.csv"
         path.parent.mkdir(parents=True, exist_ok=True)
-        np.savetxt(path, np.column_stack(list(columns.values())), delimiter=",",
-                   header=",".join(columns), comments="", fmt="%.9g")
+        np.savetxt(
+            path,
+            np.column_stack(list(columns.values())),
+            delimiter=",",
+            header=",".join(columns),
+            comments="",
+            fmt="%.9g",
+        )
         res.prediction_csv = path
     return runs
 
 
-def _film_measure_compare(out: Path, res: MotionResult, run: Any, models: tuple[str, ...],
-                          demo: DemoResult, log: Callable[[str], None]) -> None:
+def _film_measure_compare(
+    out: Path,
+    res: MotionResult,
+    run: Any,
+    models: tuple[str, ...],
+    demo: DemoResult,
+    log: Callable[[str], None],
+) -> None:
     """Render both cameras over one motion, measure the videos, compare the models."""
     from fractions import Fraction
 
@@ -202,17 +245,30 @@ def _film_measure_compare(out: Path, res: MotionResult, run: Any, models: tuple[
     dt = float(run.t[1] - run.t[0])
     n_extra = int(round(SETTLE_TIME / dt))
     t = np.concatenate([run.t, run.t[-1] + dt * np.arange(1, n_extra + 1)])
-    poses = np.concatenate([run.container_pose, np.repeat(run.container_pose[-1:], n_extra, 0)])
+    poses = np.concatenate(
+        [run.container_pose, np.repeat(run.container_pose[-1:], n_extra, 0)]
+    )
     cm = motion_from_ee(t, poses)
     truth = predict(cm, container, "multimode")
     yaw = np.unwrap(np.arctan2(poses[:, 1, 0], poses[:, 0, 0]))
     rig = default_rig(640, 360)
-    surface = _make_surface_class().from_prediction(t, truth.eta, truth.direction - yaw, rig.radius)
+    surface = _make_surface_class().from_prediction(
+        t, truth.eta, truth.direction - yaw, rig.radius
+    )
     video_dir = out / "videos" / res.name
     fps = Fraction(60000, 1001)
-    log(f"  rendering both cameras ({t[-1]:.1f} s at {float(fps):.2f} fps, 640x360) ...")
-    exp = write_synthetic_experiment(video_dir, rig=rig, duration=float(t[-1]), fps=fps,
-                                     motion=surface, noise=2.0, seed=1)
+    log(
+        f"  rendering both cameras ({t[-1]:.1f} s at {float(fps):.2f} fps, 640x360) ..."
+    )
+    exp = write_synthetic_experiment(
+        video_dir,
+        rig=rig,
+        duration=float(t[-1]),
+        fps=fps,
+        motion=surface,
+        noise=2.0,
+        seed=1,
+    )
     log("  measuring the sloshing height from the two videos ...")
     meas = measure_experiment(video_dir)
     demo.sync_error = abs(float(meas.sync_offset) - exp.offset)
@@ -223,10 +279,16 @@ def _film_measure_compare(out: Path, res: MotionResult, run: Any, models: tuple[
     measured = Series(meas.t[ok], meas.eta[ok], name="measured", source=str(video_dir))
     preds = [Series(t, predict(cm, container, m).eta, name=m) for m in models]
     comp = compare(measured, preds, name=res.name, motion=(1.002, float(run.t[-1])))
-    files = write_report([comp], out / "report", title=f"sloshlab demo: {res.name}",
-                         notes=[f"virtual liquid: multimode reference, R = {container.radius} m, "
-                                f"h = {container.fill_height} m",
-                                "measurement: two synthetic 640x360 videos, audio-synchronised"])
+    files = write_report(
+        [comp],
+        out / "report",
+        title=f"sloshlab demo: {res.name}",
+        notes=[
+            f"virtual liquid: multimode reference, R = {container.radius} m, "
+            f"h = {container.fill_height} m",
+            "measurement: two synthetic 640x360 videos, audio-synchronised",
+        ],
+    )
     demo.report_html = getattr(files, "html", None)
     with (out / "report" / "summary.csv").open() as fh:
         demo.comparison_rows = list(csv.DictReader(fh))
@@ -248,8 +310,13 @@ def _make_surface_class() -> Any:
         table: _SurfaceTable | None = None
 
         @classmethod
-        def from_prediction(cls, t: NDArray[np.float64], eta: NDArray[np.float64],
-                            azimuth: NDArray[np.float64], radius: float) -> PredictedSurface:
+        def from_prediction(
+            cls,
+            t: NDArray[np.float64],
+            eta: NDArray[np.float64],
+            azimuth: NDArray[np.float64],
+            radius: float,
+        ) -> PredictedSurface:
             az = np.where(np.isfinite(azimuth), azimuth, 0.0)
             s = np.column_stack([np.cos(az), np.sin(az)]) * (eta / radius)[:, None]
             amp = (float(np.abs(s[:, 0]).max()), float(np.abs(s[:, 1]).max()))
@@ -304,13 +371,17 @@ def run_demo(
     motions = _plan(robot_name)
     times["plan"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    log(f"solve + check: {len(motions)} motions on the {robot_name} (IK, limits, speeds)")
+    log(
+        f"solve + check: {len(motions)} motions on the {robot_name} (IK, limits, speeds)"
+    )
     results = _solve_and_check(out, motions, robot_name)
     times["solve+check"] = time.perf_counter() - t0
     demo = DemoResult(out_dir=out, motions=results, stage_times=times)
     t0 = time.perf_counter()
-    log("execute + predict: each joint trajectory on the simulated robot (MuJoCo), "
-        f"then {len(models)} sloshing models on the achieved container motion")
+    log(
+        "execute + predict: each joint trajectory on the simulated robot (MuJoCo), "
+        f"then {len(models)} sloshing models on the achieved container motion"
+    )
     runs = _execute_and_predict(out, results, robot_name, models)
     times["execute+predict"] = time.perf_counter() - t0
     if film:
@@ -330,33 +401,66 @@ def run_demo(
     return demo
 
 
-def _write_summary(path: Path, results: list[MotionResult], models: tuple[str, ...]) -> None:
+def _write_summary(
+    path: Path, results: list[MotionResult], models: tuple[str, ...]
+) -> None:
     with path.open("w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["motion", "family", "start", "samples", "duration_s", "lab_file_deviation_m",
-                    "status", "worst_speed_ratio", "min_limit_margin_deg",
-                    "tracking_max_joint_rad", "tracking_max_tcp_m", "collided",
-                    *[f"peak_{m}_m" for m in models], "detail"])
+        w.writerow(
+            [
+                "motion",
+                "family",
+                "start",
+                "samples",
+                "duration_s",
+                "lab_file_deviation_m",
+                "status",
+                "worst_speed_ratio",
+                "min_limit_margin_deg",
+                "tracking_max_joint_rad",
+                "tracking_max_tcp_m",
+                "collided",
+                *[f"peak_{m}_m" for m in models],
+                "detail",
+            ]
+        )
         for r in results:
             if r.report is not None:
                 margin = float(np.degrees(r.report.min_margin.min()))
                 detail = r.report.failures[0] if r.report.failures else ""
             else:
                 margin, detail = float("nan"), r.error
-            w.writerow([r.name, r.family, r.start, r.n_samples, f"{r.duration:.3f}",
-                        f"{r.lab_file_deviation:.3g}", r.status, f"{r.worst_speed_ratio:.3f}",
-                        f"{margin:.2f}", f"{r.tracking_max_joint:.3g}",
-                        f"{r.tracking_max_tcp:.3g}", r.collided,
-                        *[f"{r.peaks.get(m, float('nan')):.5f}" for m in models], detail])
+            w.writerow(
+                [
+                    r.name,
+                    r.family,
+                    r.start,
+                    r.n_samples,
+                    f"{r.duration:.3f}",
+                    f"{r.lab_file_deviation:.3g}",
+                    r.status,
+                    f"{r.worst_speed_ratio:.3f}",
+                    f"{margin:.2f}",
+                    f"{r.tracking_max_joint:.3g}",
+                    f"{r.tracking_max_tcp:.3g}",
+                    r.collided,
+                    *[f"{r.peaks.get(m, float('nan')):.5f}" for m in models],
+                    detail,
+                ]
+            )
 
 
 def warm_up(models: tuple[str, ...] = DEMO_MODELS) -> None:
-    """Compile (and cache) the numba kernels of the demo's sloshing models.
+    """Compile (and cache) the numba kernels: IK and the demo's sloshing models.
 
     Called once by ``scripts/setup.sh`` so that the first ``sloshlab demo`` does not
     spend half a minute compiling.
     """
     from sloshlab.sloshing import Container, motion_from_arrays, predict
+
+    for name in ("smartsix", "racer5"):
+        robot = get_robot(name)
+        robot.ik(robot.fk(robot.home))
 
     t = np.arange(200) * 0.002
     acc = np.zeros((200, 3))

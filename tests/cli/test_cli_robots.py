@@ -261,7 +261,9 @@ def test_fk_joint_file_round_trips_through_ik(tmp_path: Path, matrix_dir: Path) 
     assert_allclose(read_joint_csv(out).q, lab.q, atol=1e-9)
 
 
-def test_demo_runs_the_virtual_experiment(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_demo_runs_the_virtual_experiment(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     import csv
 
     assert main(["demo", "-o", str(tmp_path)]) == 0

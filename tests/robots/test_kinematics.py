@@ -141,3 +141,22 @@ def test_near_wrist_singularity_round_trip(name: str, q5: float) -> None:
     n = int(valid.sum())
     assert n >= 4
     assert_allclose(robot.fk(qb[valid]), np.broadcast_to(T, (n, 4, 4)), atol=ATOL_POS)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_compiled_kernel_equals_numpy_reference(
+    name: str, rng: np.random.Generator
+) -> None:
+    from sloshlab.robots.kinematics import _ik_batched, _ik_numpy_batched
+
+    robot = get_robot(name)
+    q = rng.uniform(robot.joint_limits[:, 0], robot.joint_limits[:, 1], size=(20000, 6))
+    q[:50, 4] = 0.0  # exact wrist singularity
+    T = robot.fk(q)
+    T[-20:, 0, 3] += 5.0  # unreachable poses
+    qa, va = _ik_batched(robot, T)
+    qb, vb = _ik_numpy_batched(robot, T)
+    assert (va == vb).all() and not va[-20:].any()
+    assert np.isnan(qa[~va]).all()
+    # acos near +-1 (workspace boundary) amplifies rounding: 1e-8 rad is still 1e-9 m-exact.
+    assert np.nanmax(_angle_diff(qa, qb)) < 1e-8

@@ -133,7 +133,32 @@ def _fk_batched(
 def _ik_batched(
     robot: RobotModel, T: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-    """:func:`_ik_impl` over blocks of :data:`CHUNK` poses."""
+    """All eight branches for (N, 4, 4) flange poses with the compiled kernel.
+
+    :func:`_ik_impl` (NumPy) computes the same; the tests hold the two together.
+    """
+    from sloshlab.robots._ik_kernel import ik_kernel
+
+    n = T.shape[0]
+    q = np.empty((n, N_BRANCHES, 6))
+    valid = np.empty((n, N_BRANCHES), dtype=bool)
+    p = robot.opw
+    prm = np.array([p.a1, p.a2, p.b, p.c1, p.c2, p.c3, p.c4])
+    ik_kernel(
+        np.ascontiguousarray(T),
+        prm,
+        np.ascontiguousarray(robot.flange_from_opw),
+        np.ascontiguousarray(robot.opw_sign),
+        q,
+        valid,
+    )
+    return q, valid
+
+
+def _ik_numpy_batched(
+    robot: RobotModel, T: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """:func:`_ik_impl` over blocks of :data:`CHUNK` poses (the NumPy reference)."""
     n = T.shape[0]
     if n <= CHUNK:
         return _ik_impl(robot, T)

@@ -242,5 +242,7 @@ class RobotModel:
     ) -> NDArray[np.bool_]:
         """True where every joint of ``q`` (..., 6) lies within the position limits."""
         arr = np.asarray(q, dtype=np.float64)
-        inside = (arr >= self.joint_limits[:, 0] - tol) & (arr <= self.joint_limits[:, 1] + tol)
+        inside = (arr >= self.joint_limits[:, 0] - tol) & (
+            arr <= self.joint_limits[:, 1] + tol
+        )
         return np.asarray(inside.all(axis=-1), dtype=bool)

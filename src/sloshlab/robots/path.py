@@ -46,13 +46,17 @@ def unwrap_toward(
     All revolute joints are shifted; joints whose range is below 2 pi then simply fall
     outside their limits when the nearest turn is not reachable.
     """
-    return np.asarray(q + 2.0 * np.pi * np.round((q_ref - q) / (2.0 * np.pi)), dtype=np.float64)
+    return np.asarray(
+        q + 2.0 * np.pi * np.round((q_ref - q) / (2.0 * np.pi)), dtype=np.float64
+    )
 
 
 def _distance(
     robot: RobotModel, q: NDArray[np.float64], q_ref: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    return np.asarray(np.max(np.abs(q - q_ref) / robot.velocity_limits, axis=-1), dtype=np.float64)
+    return np.asarray(
+        np.max(np.abs(q - q_ref) / robot.velocity_limits, axis=-1), dtype=np.float64
+    )
 
 
 def _fix_singular_wrist(
@@ -191,7 +195,11 @@ def solve_path(
     if q_prev.shape != (6,):
         msg = f"Expected one start configuration of shape (6,), got {q_prev.shape}"
         raise IKError(msg)
-    t_arr = np.arange(n, dtype=np.float64) * 0.002 if t is None else check_finite(t, name="time")
+    t_arr = (
+        np.arange(n, dtype=np.float64) * 0.002
+        if t is None
+        else check_finite(t, name="time")
+    )
     if t_arr.shape != (n,):
         msg = f"Expected {n} time stamps, got shape {t_arr.shape}"
         raise IKError(msg)
