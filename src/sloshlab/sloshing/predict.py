@@ -85,6 +85,12 @@ _SPECS: dict[str, _Spec] = {
     "PZY": _Spec("pend_zy", 4, True, 0, "tan"),
 }
 
+#: Integrator used when ``method`` is not given. The first (Z-Y) parametrisation of the
+#: spherical pendulum is singular at rest (the azimuth is undefined at theta = 0), which a
+#: fixed-step RK4 on the trajectory's sampling does not cross reliably (it diverged on 4
+#: of the 18 lab motions); the adaptive solver does, and then agrees with PYX.
+DEFAULT_METHOD: dict[str, str] = {"PZY": "adaptive"}
+
 #: Names accepted by :func:`predict` (thesis names first).
 MODEL_NAMES: tuple[str, ...] = tuple(_SPECS)
 
@@ -379,7 +385,8 @@ def predict(
     model : str
         One of :data:`MODEL_NAMES`.
     **options
-        ``method`` ("rk4" default, or "adaptive" for solve_ivp RK45; "DOP853",
+        ``method`` ("rk4" default -- "adaptive" for PZY, see :data:`DEFAULT_METHOD` --
+        or "adaptive" for solve_ivp RK45; "DOP853",
         "Radau", ... are passed to solve_ivp), ``rtol`` (1e-8), ``atol`` (1e-12),
         ``height`` (see module docstring), ``extend`` (rest appended [s], default
         0), ``centre_height`` (tilt centre above the container bottom [m], default
@@ -450,7 +457,7 @@ def predict_batch(
         raise ConfigError(msg)
     extend = float(options.get("extend", 0.0))
     ms = [_prepare(m, extend) for m in ms]
-    method = str(options.get("method", "rk4"))
+    method = str(options.get("method", DEFAULT_METHOD.get(model, "rk4")))
     height = str(options.get("height", spec.height))
     ignore = bool(options.get("ignore_errors", False))
     params = [_params(spec, c, options) for c in cs]
