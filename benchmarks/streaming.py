@@ -177,8 +177,8 @@ def main(argv: list[str] | None = None) -> int:
     """Run the benchmark; print one table row per transport."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--duration", type=float, default=10.0, help="seconds per transport (issue: 60)")
-    ap.add_argument("--spin", type=float, default=0.2, metavar="MS",
-                    help="busy-wait before each deadline [ms] (default 0.2, the streamer's default)")
+    ap.add_argument("--spin", type=float, default=0.1, metavar="MS",
+                    help="busy-wait before each deadline [ms] (default 0.1, the streamer's default)")
     ap.add_argument("--backend", choices=["ros1", "dds", "both"], default="both")
     args = ap.parse_args(argv)
     os.environ.setdefault("ROS_IP", "127.0.0.1")
