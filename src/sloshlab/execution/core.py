@@ -139,6 +139,47 @@ class JointStateSource(Protocol):
         """Release the resource."""
 
 
+class LatestJointState:
+    """The newest :class:`JointState` of a subscription, with a blocking wait.
+
+    Shared by the ROS 1, ROS 2 and Cyclone DDS subscribers: their middleware threads call
+    :meth:`put`, the streamer calls :meth:`latest` / :meth:`wait`.
+
+    Parameters
+    ----------
+    what : str
+        What is awaited, for the timeout message (e.g. ``"sensor_msgs/JointState on
+        /joint_states"``).
+    hint : str, optional
+        Appended to the timeout message (e.g. ``"is the publisher running?"``).
+    """
+
+    def __init__(self, what: str, hint: str = "") -> None:
+        self.what = what
+        self.hint = hint
+        self._latest: JointState | None = None
+        self._cond = threading.Condition()
+
+    def put(self, state: JointState) -> None:
+        """Store ``state`` as the newest and wake the waiters."""
+        with self._cond:
+            self._latest = state
+            self._cond.notify_all()
+
+    def latest(self) -> JointState | None:
+        """The newest state, or None before the first one."""
+        return self._latest
+
+    def wait(self, timeout: float) -> JointState:
+        """Block until a state is there; :class:`RosError` after ``timeout`` [s]."""
+        with self._cond:
+            ok = self._cond.wait_for(lambda: self._latest is not None, timeout)
+        if not ok or self._latest is None:
+            msg = f"no {self.what} within {timeout:g} s" + (f" ({self.hint})" if self.hint else "")
+            raise RosError(msg)
+        return self._latest
+
+
 class MemorySink:
     """A :class:`JointCommandSink` that records every command in memory.
 

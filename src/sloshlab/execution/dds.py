@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 
 from sloshlab._optional import require
 from sloshlab.errors import RosError
-from sloshlab.execution.core import JointState
+from sloshlab.execution.core import JointState, LatestJointState
 
 __all__ = [
     "CommandArrayPublisher",
@@ -255,8 +255,10 @@ class JointStateSubscriber(_Reader):
                  degrees: bool = False) -> None:
         self.callback = callback
         self.scale = _DEG if degrees else 1.0
-        self._latest: JointState | None = None
-        self._cond = threading.Condition()
+        self._state = LatestJointState(
+            f"sensor_msgs/msg/JointState on {dds_topic_name(topic)}",
+            f"is the publisher running on ROS_DOMAIN_ID {os.environ.get('ROS_DOMAIN_ID', '0')}?",
+        )
         self._seq = 0
         super().__init__(topic, types().JointState_)
 
@@ -267,27 +269,18 @@ class JointStateSubscriber(_Reader):
             position=np.array(s.position, dtype=np.float64) * self.scale,
             velocity=np.array(s.velocity, dtype=np.float64) * self.scale,
             effort=np.array(s.effort, dtype=np.float64), received=rx, seq=self._seq)
-        with self._cond:
-            self._latest = st
-            self._cond.notify_all()
+        self._state.put(st)
         cb = self.callback
         if cb is not None:
             cb(st)
 
     def latest(self) -> JointState | None:
         """The newest state, or None."""
-        return self._latest
+        return self._state.latest()
 
     def wait_for_state(self, timeout: float) -> JointState:
         """Block until a state arrives (RosError after ``timeout`` [s])."""
-        with self._cond:
-            ok = self._cond.wait_for(lambda: self._latest is not None, timeout)
-        if not ok or self._latest is None:
-            msg = (f"no sensor_msgs/msg/JointState on {dds_topic_name(self.topic)} within "
-                   f"{timeout:g} s (is the publisher running on ROS_DOMAIN_ID "
-                   f"{os.environ.get('ROS_DOMAIN_ID', '0')}?)")
-            raise RosError(msg)
-        return self._latest
+        return self._state.wait(timeout)
 
 
 class CommandArraySubscriber(_Reader):

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sloshlab.errors import RosError
-from sloshlab.execution.core import JointState
+from sloshlab.execution.core import JointState, LatestJointState
 from sloshlab.execution.ros1_msgs import import_rospy
 
 __all__ = [
@@ -202,8 +202,8 @@ class JointStateSubscriber:
         self.scale = _DEG if degrees else 1.0
         #: called as ``callback(state)`` for every message (may be set after creation)
         self.callback = callback
-        self._latest: JointState | None = None
-        self._cond = threading.Condition()
+        self._state = LatestJointState(f"sensor_msgs/JointState on {topic}",
+                                       "is the publisher running?")
         self.count = 0
         self._sub = rospy.Subscriber(topic, RosJointState, self._on_msg, tcp_nodelay=True,
                                      queue_size=100)
@@ -218,26 +218,19 @@ class JointStateSubscriber:
             received=time.monotonic(),
             seq=int(m.header.seq),
         )
-        with self._cond:
-            self._latest = st
-            self.count += 1
-            self._cond.notify_all()
+        self.count += 1
+        self._state.put(st)
         cb = self.callback
         if cb is not None:
             cb(st)
 
     def latest(self) -> JointState | None:
         """The newest state, or None."""
-        return self._latest
+        return self._state.latest()
 
     def wait_for_state(self, timeout: float) -> JointState:
         """Block until a state arrives (RosError after ``timeout`` [s])."""
-        with self._cond:
-            ok = self._cond.wait_for(lambda: self._latest is not None, timeout)
-        if not ok or self._latest is None:
-            msg = f"no sensor_msgs/JointState on {self.topic} within {timeout:g} s (is the publisher running?)"
-            raise RosError(msg)
-        return self._latest
+        return self._state.wait(timeout)
 
     def close(self) -> None:
         """Unregister the subscriber."""

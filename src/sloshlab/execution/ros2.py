@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from sloshlab._optional import require
 from sloshlab.errors import RosError
 from sloshlab.execution import ee_action, jtc
-from sloshlab.execution.core import JointState
+from sloshlab.execution.core import JointState, LatestJointState
 from sloshlab.execution.streamer import StreamConfig, Streamer
 
 __all__ = [
@@ -153,8 +153,7 @@ class JointStateSubscriber:
         self.callback = callback
         self.scale = _DEG if degrees else 1.0
         self.count = 0
-        self._latest: JointState | None = None
-        self._cond = threading.Condition()
+        self._state = LatestJointState(f"sensor_msgs/msg/JointState on {topic}")
         self._node = node()
         self._sub = self._node.create_subscription(Msg, topic, self._on_msg, 10)
 
@@ -163,25 +162,18 @@ class JointStateSubscriber:
                         np.array(m.position, dtype=np.float64) * self.scale,
                         np.array(m.velocity, dtype=np.float64) * self.scale,
                         np.array(m.effort, dtype=np.float64), time.monotonic(), self.count + 1)
-        with self._cond:
-            self._latest = st
-            self.count += 1
-            self._cond.notify_all()
+        self.count += 1
+        self._state.put(st)
         if self.callback is not None:
             self.callback(st)
 
     def latest(self) -> JointState | None:
         """The newest state, or None."""
-        return self._latest
+        return self._state.latest()
 
     def wait_for_state(self, timeout: float) -> JointState:
-        """Block until a state arrives."""
-        with self._cond:
-            ok = self._cond.wait_for(lambda: self._latest is not None, timeout)
-        if not ok or self._latest is None:
-            msg = f"no sensor_msgs/msg/JointState on {self.topic} within {timeout:g} s"
-            raise RosError(msg)
-        return self._latest
+        """Block until a state arrives (RosError after ``timeout`` [s])."""
+        return self._state.wait(timeout)
 
     def close(self) -> None:
         """Destroy the subscription."""
