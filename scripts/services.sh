@@ -10,6 +10,12 @@ _sloshlab_ros_home=""
 
 start_services() {
     local port="${SLOSHLAB_ROS_PORT:-11311}"
+    # Another master (another test run on this machine) already on that port would mix
+    # its topics with ours: take a free loopback port instead.
+    if [ -z "${SLOSHLAB_ROS_PORT:-}" ] && (exec 3<>"/dev/tcp/127.0.0.1/${port}") 2>/dev/null; then
+        port="$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')"
+        echo "services: port 11311 is in use; starting this run's roscore on ${port}"
+    fi
     if ! command -v roscore >/dev/null 2>&1; then
         echo "services: roscore not found; install the ROS 1 packages in scripts/apt-packages.txt" >&2
         echo "services: (as root: scripts/setup.sh). ROS tests will fail." >&2
