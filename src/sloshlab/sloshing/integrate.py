@@ -34,7 +34,8 @@ def _drop_stale_cache() -> None:
             return
         built = min(p.stat().st_mtime for p in index)
         sources = [
-            here / "models" / n for n in ("smd.py", "pendulum.py", "multimode.py")
+            here / "models" / n
+            for n in ("smd.py", "pendulum.py", "multimode.py", "_common.py")
         ]
         if max(p.stat().st_mtime for p in sources) > built:
             for p in [*index, *cache.glob("integrate.*.nbc")]:
