@@ -34,8 +34,7 @@ def _drop_stale_cache() -> None:
             return
         built = min(p.stat().st_mtime for p in index)
         sources = [
-            here / "models" / n
-            for n in ("smd.py", "pendulum.py", "multimode.py", "_common.py")
+            here / "models" / n for n in ("smd.py", "pendulum.py", "multimode.py")
         ]
         if max(p.stat().st_mtime for p in sources) > built:
             for p in [*index, *cache.glob("integrate.*.nbc")]:

@@ -62,8 +62,6 @@ import math
 import numpy as np
 from numba import njit
 
-from sloshlab.sloshing.models._common import liquid_yaw
-
 __all__ = ["rhs_pend_planar", "rhs_pend_yx_schoen", "rhs_pend_yx_tilt", "rhs_pend_zy"]
 
 
@@ -82,7 +80,24 @@ def rhs_pend_yx_schoen(
     phx = x[1]
     vy = x[2]
     vx = x[3]
-    thl, thdl, thddl = liquid_yaw(mode, x, u, kj, out)
+    if mode == 0:
+        thl = 0.0
+        thdl = 0.0
+        thddl = 0.0
+        out[4] = 0.0
+        out[5] = 0.0
+    elif mode == 1:
+        thl = x[4]
+        thdl = x[5]
+        thddl = kj * (u[4] - thdl)
+        out[4] = thdl
+        out[5] = thddl
+    else:
+        thl = u[3]
+        thdl = u[4]
+        thddl = u[5]
+        out[4] = 0.0
+        out[5] = 0.0
     if mode == 0:
         c = 1.0
         s = 0.0

@@ -69,8 +69,6 @@ import math
 import numpy as np
 from numba import njit
 
-from sloshlab.sloshing.models._common import liquid_yaw
-
 __all__ = ["P_LAYOUT", "rhs_smd_schoen", "rhs_smd_tilt"]
 
 #: Names of the parameter vector entries shared by the single-mode models.
@@ -105,7 +103,24 @@ def rhs_smd_schoen(
     qy = x[1]
     vx = x[2]
     vy = x[3]
-    thl, thdl, thddl = liquid_yaw(mode, x, u, kj, out)
+    if mode == 0:
+        thl = 0.0
+        thdl = 0.0
+        thddl = 0.0
+        out[4] = 0.0
+        out[5] = 0.0
+    elif mode == 1:
+        thl = x[4]
+        thdl = x[5]
+        thddl = kj * (u[4] - thdl)
+        out[4] = thdl
+        out[5] = thddl
+    else:
+        thl = u[3]
+        thdl = u[4]
+        thddl = u[5]
+        out[4] = 0.0
+        out[5] = 0.0
     w2 = w * w
     if mode == 0:
         c = 1.0
