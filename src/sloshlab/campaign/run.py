@@ -43,7 +43,13 @@ from sloshlab.campaign.stages import (
 from sloshlab.campaign.store import Store, atomic_write_text
 from sloshlab.errors import ConfigError
 
-__all__ = ["RESULT_COLUMNS", "CampaignResult", "items_of", "run_campaign"]
+__all__ = [
+    "RESULT_COLUMNS",
+    "CampaignResult",
+    "dask_client",
+    "items_of",
+    "run_campaign",
+]
 
 #: The leading columns of ``results.csv``.
 RESULT_COLUMNS = (
@@ -263,6 +269,24 @@ def _connect(workers: int | None, scheduler: str | None) -> Any:
         host="127.0.0.1",
     )
     return dist.Client(cluster)
+
+
+def dask_client(workers: int | None = None, scheduler: str | None = None) -> Any:
+    """Return a Dask client made as ``sloshlab run --workers N | --scheduler ADDR`` does.
+
+    With ``scheduler`` (``tcp://host:port``) it connects to that cluster; otherwise it
+    starts a local cluster of ``workers`` one-thread processes on 127.0.0.1, which the
+    caller closes after the client (``client.cluster.close()``). Used by ``sloshlab
+    optimize --sweep`` too.
+
+    Raises
+    ------
+    ConfigError
+        The scheduler cannot be reached.
+    MissingDependencyError
+        The ``campaign`` extra (``distributed``) is not installed.
+    """
+    return _connect(workers, scheduler)
 
 
 def _run_items(
