@@ -20,6 +20,7 @@ BASE = {
     "_liquid",
     "_fastmath",
     "_plausible",
+    "joint_trajectory",
     "data",
     "__init__",
 }

@@ -35,9 +35,9 @@ if TYPE_CHECKING:
     import numpy as np
     from numpy.typing import NDArray
 
+    from sloshlab.joint_trajectory import JointTrajectory
     from sloshlab.robots.model import RobotModel
     from sloshlab.robots.tool import Tool
-    from sloshlab.trajectory.io import JointTrajectory
 
 __all__ = [
     "CONTAINER_RULES",

@@ -11,9 +11,9 @@ import numpy.typing as npt
 from numpy.typing import NDArray
 
 from sloshlab.design.optimize import DesignOptions, DesignPath, DesignResult
+from sloshlab.joint_trajectory import JointTrajectory
 from sloshlab.robots.model import RobotModel
 from sloshlab.sloshing.tray import Tray, predict_trays, tray_motions_batch
-from sloshlab.trajectory.io import JointTrajectory
 
 __all__ = ["moving_part", "reference_peaks", "write_outputs"]
 

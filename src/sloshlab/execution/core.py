@@ -20,11 +20,13 @@ import numpy.typing as npt
 from numpy.typing import NDArray
 
 from sloshlab.errors import ConfigError, ExecutionError, RosError
+from sloshlab.joint_trajectory import JointTrajectory
 from sloshlab.robots.model import RobotModel
 
 __all__ = [
     "DEFAULT_DT",
     "DEFAULT_START_TOLERANCE",
+    "DRIVER_ALARM_TOPIC",
     "DRIVER_COMMAND_TOPIC",
     "DRIVER_STATE_TOPIC",
     "JOINT_STATES_TOPIC",
@@ -38,12 +40,16 @@ __all__ = [
     "validate_trajectory",
 ]
 
-#: The C4G driver's command topic (sensor_msgs/JointState, 500 Hz; thesis §3.2.3).
-DRIVER_COMMAND_TOPIC = "/comau_smart_six/joint_command"
+#: The C4G driver's command topic (sensor_msgs/JointState, 500 Hz; thesis §3.2.3). Names
+#: are relative (resolved in the node's namespace, remappable; see
+#: :mod:`sloshlab.execution.names`): ``/comau_smart_six/joint_command`` at the root.
+DRIVER_COMMAND_TOPIC = "comau_smart_six/joint_command"
 #: The driver's measured joint states.
-DRIVER_STATE_TOPIC = "/comau_smart_six/joint_states"
+DRIVER_STATE_TOPIC = "comau_smart_six/joint_states"
+#: The driver's alarms (std_msgs/String).
+DRIVER_ALARM_TOPIC = "comau_smart_six/alarms"
 #: The joint_state_broadcaster / simulation topic (thesis §3.1.4).
-JOINT_STATES_TOPIC = "/joint_states"
+JOINT_STATES_TOPIC = "joint_states"
 #: Stream period of the lab's driver [s] (500 Hz).
 DEFAULT_DT = 0.002
 #: Largest allowed |q_first - q_current| per joint [rad] (0.1 deg).
@@ -51,16 +57,18 @@ DEFAULT_START_TOLERANCE = float(np.radians(0.1))
 
 
 def controller_commands_topic(controller: str) -> str:
-    """Return ``/<controller>/commands`` (a ForwardCommandController's input topic).
+    """Return ``<controller>/commands`` (a ForwardCommandController's input topic).
+
+    The name is relative: ``/comau_smartsix5_position_controller/commands`` at the root.
 
     >>> controller_commands_topic("comau_smartsix5_position_controller")
-    '/comau_smartsix5_position_controller/commands'
+    'comau_smartsix5_position_controller/commands'
     """
     name = controller.strip("/")
     if not name:
         msg = "controller name is empty"
         raise ExecutionError(msg)
-    return f"/{name}/commands"
+    return f"{name}/commands"
 
 
 @dataclass(frozen=True, slots=True)
@@ -284,12 +292,18 @@ class MemorySource:
 class ValidatedTrajectory:
     """A joint trajectory that passed :func:`validate_trajectory`, on a uniform grid.
 
+    The samples are :attr:`trajectory`, the one
+    :class:`~sloshlab.joint_trajectory.JointTrajectory`; this wrapper adds what the
+    validation established about them (the stream period, the joint order, the
+    warnings). It holds the trajectory rather than deriving from it so that a
+    trajectory built from it with other samples is not taken for validated; ``t``,
+    ``q`` and ``duration`` read through to it.
+
     Attributes
     ----------
-    t : ndarray, shape (n_steps,)
-        Time from start [s], ``t[k] = k * dt``.
-    q : ndarray, shape (n_steps, 6)
-        Joint positions [rad].
+    trajectory : JointTrajectory
+        ``t`` (n_steps,), time from start [s], ``t[k] = k * dt``; ``q`` (n_steps, 6)
+        joint positions [rad]; both read-only.
     dt : float
         Sample period [s].
     joint_names : tuple of str
@@ -297,16 +311,25 @@ class ValidatedTrajectory:
         What the check reported without refusing (a test motion above ``v_max / 2``).
     """
 
-    t: NDArray[np.float64]
-    q: NDArray[np.float64]
+    trajectory: JointTrajectory
     dt: float
     joint_names: tuple[str, ...]
     warnings: tuple[str, ...] = ()
 
     @property
+    def t(self) -> NDArray[np.float64]:
+        """Time from start [s], shape (n_steps,)."""
+        return self.trajectory.t
+
+    @property
+    def q(self) -> NDArray[np.float64]:
+        """Joint positions [rad], shape (n_steps, 6)."""
+        return self.trajectory.q
+
+    @property
     def duration(self) -> float:
         """Length of the trajectory [s]."""
-        return float(self.t[-1])
+        return float(self.trajectory.t[-1])
 
 
 def validate_trajectory(
@@ -447,8 +470,7 @@ def validate_trajectory(
     t_out: NDArray[np.float64] = np.asarray(t0, dtype=np.float64)
     t_out.setflags(write=False)
     return ValidatedTrajectory(
-        t=t_out,
-        q=q_arr,
+        JointTrajectory(t=t_out, q=q_arr),
         dt=float(dt),
         joint_names=tuple(robot.joint_names),
         warnings=tuple(f"{source}: {w}" for w in report.warnings),

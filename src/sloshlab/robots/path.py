@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from sloshlab._validation import check_finite, check_joints, check_transforms
 from sloshlab.errors import IKError, ShapeError
+from sloshlab.joint_trajectory import JointTrajectory
 from sloshlab.robots.kinematics import _ik_batched
 from sloshlab.robots.model import RobotModel
 
@@ -120,21 +121,42 @@ def select_branch(
 
 @dataclass(frozen=True, slots=True)
 class JointPath:
-    """A joint-space solution of a pose path.
+    """A joint-space solution of a pose path: the trajectory and the IK branch per sample.
+
+    Composition, not a subclass of :class:`~sloshlab.joint_trajectory.JointTrajectory`:
+    the branch indices describe these samples, and a subclass would keep them on a
+    trajectory derived with other samples (``dataclasses.replace``). Code that wants the
+    joint trajectory takes :attr:`trajectory`; ``t`` and ``q`` read through to it.
 
     Attributes
     ----------
-    t : ndarray, shape (n_steps,)
-        Time [s].
-    q : ndarray, shape (n_steps, 6)
-        Joint angles [rad], continuous (multi-turn joints unwrapped).
+    trajectory : JointTrajectory
+        ``t`` (n_steps,) [s] and ``q`` (n_steps, 6) [rad], continuous (multi-turn joints
+        unwrapped); no ``qd`` (IK gives positions only).
     branch : ndarray of int, shape (n_steps,)
         Index of the closed-form branch used at each sample (0-7).
     """
 
-    t: NDArray[np.float64]
-    q: NDArray[np.float64]
+    trajectory: JointTrajectory
     branch: NDArray[np.int64]
+
+    def __post_init__(self) -> None:
+        if self.branch.shape != self.trajectory.t.shape:
+            msg = (
+                f"joint path: expected one branch index per sample, shape "
+                f"{self.trajectory.t.shape}, got {self.branch.shape}"
+            )
+            raise ShapeError(msg)
+
+    @property
+    def t(self) -> NDArray[np.float64]:
+        """Time [s], shape (n_steps,)."""
+        return self.trajectory.t
+
+    @property
+    def q(self) -> NDArray[np.float64]:
+        """Joint angles [rad], shape (n_steps, 6)."""
+        return self.trajectory.q
 
 
 def _describe_limits(robot: RobotModel, q: NDArray[np.float64]) -> str:
@@ -177,11 +199,12 @@ def solve_path(
     Returns
     -------
     JointPath
+        The joint trajectory (``.trajectory``) and the branch of each sample.
 
     Raises
     ------
     IKError
-        With ``index``, ``time`` and ``reason`` (``"unreachable"``, ``"limits"`` or
+        An empty path; with ``index``, ``time`` and ``reason`` (``"unreachable"``, ``"limits"`` or
         ``"jump"``) of the first sample that cannot be followed.
     ShapeError
         Time stamps that do not strictly increase (naming the sample).
@@ -193,6 +216,9 @@ def solve_path(
         )
         raise IKError(msg)
     n = T.shape[0]
+    if n == 0:
+        msg = "Expected a path of at least one flange pose, got none"
+        raise IKError(msg)
     q_prev = check_joints(q_start, name="start configuration")
     if q_prev.shape != (6,):
         msg = f"Expected one start configuration of shape (6,), got {q_prev.shape}"
@@ -294,7 +320,7 @@ def _follow(
         raise _jump(
             k, t_arr, j, q_out[k], q_prev, vmax, jump_speed_factor, int(branch[k])
         )
-    return JointPath(t=t_arr, q=q_out, branch=branch)
+    return JointPath(JointTrajectory(t=t_arr, q=q_out), branch)
 
 
 def _solve_path_reference(
@@ -344,7 +370,7 @@ def _solve_path_reference(
         q_out[k] = q_new
         branch[k] = b
         q_prev = q_new
-    return JointPath(t=t_arr, q=q_out, branch=branch)
+    return JointPath(JointTrajectory(t=t_arr, q=q_out), branch)
 
 
 def solve_relative_tcp_path(

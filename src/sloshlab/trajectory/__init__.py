@@ -15,8 +15,11 @@ acceleration, ``yaw`` and ``tilt`` series, ``start_configuration``):
 :func:`matrix_rd`, :func:`matrix_trd`, :func:`thesis_family_motions` (the 14 thesis
 motions keyed by lab file name) and :func:`ee_trajectory` (the §3.2.2 generator).
 
-Joint moves: :func:`joint_move`, :func:`plan_joint_move` (velocity check with safety
-factor 2, stretching), :func:`return_move`.
+Joint trajectories: :class:`JointTrajectory` (the one joint type, from
+:mod:`sloshlab.joint_trajectory`: ``t``, ``q``, optional ``qd``/``qdd``, ``at(t)``).
+Joint moves: :func:`joint_move` (returns a ``JointTrajectory``), :func:`plan_joint_move`
+(velocity check with safety factor 2, stretching) and :func:`return_move`, which return
+a :class:`PlannedMove` (the trajectory, the requested duration, the check's report).
 
 Shaping (§2.2): :func:`exponential_filter`, :func:`exponential_filter_taps`,
 :func:`first_mode`, :func:`shape_motion`, :func:`shape_ee_trajectory`,
@@ -26,6 +29,7 @@ CSV I/O: :func:`read_ee_csv`, :func:`write_ee_csv`, :func:`read_joint_csv`,
 :func:`write_joint_csv`, :func:`absolute_tcp_poses`.
 """
 
+from sloshlab.joint_trajectory import JointTrajectory
 from sloshlab.trajectory.families import (
     Motion,
     ee_trajectory,
@@ -53,7 +57,6 @@ from sloshlab.trajectory.fir import (
 )
 from sloshlab.trajectory.io import (
     EETrajectory,
-    JointTrajectory,
     absolute_tcp_poses,
     read_ee_csv,
     read_joint_csv,
@@ -61,7 +64,7 @@ from sloshlab.trajectory.io import (
     write_joint_csv,
 )
 from sloshlab.trajectory.joint import (
-    JointMove,
+    PlannedMove,
     joint_move,
     plan_joint_move,
     return_move,
@@ -84,9 +87,9 @@ __all__ = [
     "FirDesign",
     "FirStreamer",
     "FirTrajectory",
-    "JointMove",
     "JointTrajectory",
     "Motion",
+    "PlannedMove",
     "absolute_tcp_poses",
     "compensate_orientation",
     "design_fir",

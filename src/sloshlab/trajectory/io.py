@@ -13,7 +13,8 @@ in the start TCP frame, i.e. ``p(k) = p0 + p_csv(k)`` and ``R(k) = R0 @ R_csv(k)
 :func:`sloshlab.trajectory.io.absolute_tcp_poses`.
 
 Joint files hold ``q1..q6`` [rad] with or without a leading time column, with or without
-a header.
+a header; :func:`read_joint_csv` returns the one joint type,
+:class:`sloshlab.joint_trajectory.JointTrajectory`.
 """
 
 from __future__ import annotations
@@ -29,13 +30,13 @@ from numpy.typing import NDArray
 
 from sloshlab.errors import DataFileError
 from sloshlab.frames import matrix_from_quat, transform_from
+from sloshlab.joint_trajectory import JointTrajectory
 
 if TYPE_CHECKING:
     from sloshlab.robots.model import RobotModel
 
 __all__ = [
     "EETrajectory",
-    "JointTrajectory",
     "absolute_tcp_poses",
     "read_ee_csv",
     "read_joint_csv",
@@ -59,7 +60,12 @@ MAX_ANGLE = 100.0
 
 @dataclass(frozen=True, slots=True)
 class EETrajectory:
-    """An end-effector trajectory sampled in time.
+    """An end-effector trajectory sampled in time: what a pose file holds.
+
+    The Cartesian samples only. A generated test motion
+    (:class:`sloshlab.trajectory.families.Motion`) is a different object: it carries
+    these samples *and* the exact analytic velocities, accelerations and yaw/tilt
+    series, which no file holds; ``Motion.to_ee_trajectory()`` drops them.
 
     Attributes
     ----------
@@ -80,22 +86,6 @@ class EETrajectory:
     def duration(self) -> float:
         """Time span of the trajectory [s]."""
         return float(self.t[-1] - self.t[0])
-
-
-@dataclass(frozen=True, slots=True)
-class JointTrajectory:
-    """A joint trajectory sampled in time.
-
-    Attributes
-    ----------
-    t : ndarray, shape (n_steps,)
-        Strictly increasing time stamps [s].
-    q : ndarray, shape (n_steps, 6)
-        Joint positions [rad] in the controller convention.
-    """
-
-    t: NDArray[np.float64]
-    q: NDArray[np.float64]
 
 
 def _read_table(

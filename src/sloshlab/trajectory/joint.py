@@ -6,6 +6,11 @@
 thesis' safety factor, and accelerations below the robot's limits) and, if asked,
 stretches T until every joint complies: speeds scale with 1/T and accelerations with
 1/T^2, so the needed T follows in closed form and is then confirmed on the samples.
+
+:func:`joint_move` returns the one joint type,
+:class:`~sloshlab.joint_trajectory.JointTrajectory` (with ``qd`` and ``qdd``);
+:func:`plan_joint_move` and :func:`return_move` return it inside a
+:class:`PlannedMove`, which adds the requested duration and the check's report.
 """
 
 from __future__ import annotations
@@ -20,56 +25,83 @@ from numpy.typing import NDArray
 
 from sloshlab._validation import check_joints
 from sloshlab.errors import ConfigError, LimitError
+from sloshlab.joint_trajectory import JointTrajectory
 from sloshlab.robots.checks import (
     DEFAULT_SAFETY_FACTOR,
     JointCheckReport,
     check_joint_trajectory,
 )
 from sloshlab.robots.model import RobotModel
-from sloshlab.trajectory.io import JointTrajectory, write_joint_csv
+from sloshlab.trajectory.io import write_joint_csv
 from sloshlab.trajectory.sampling import FIR_LAWS, sample_law
 
-__all__ = ["JointMove", "joint_move", "plan_joint_move", "return_move"]
+__all__ = ["PlannedMove", "joint_move", "plan_joint_move", "return_move"]
 
 
 @dataclass(frozen=True, slots=True)
-class JointMove:
-    """A joint-space move with its derivatives.
+class PlannedMove:
+    """A joint move checked against a robot: the trajectory and what the planning added.
+
+    Not a second trajectory type: the samples are :attr:`trajectory` (the one
+    :class:`~sloshlab.joint_trajectory.JointTrajectory`, with ``qd`` and ``qdd``); this
+    wrapper adds the duration asked for and the check that passed. ``t``, ``q``,
+    ``qd``, ``qdd`` and ``duration`` read through to the trajectory.
 
     Attributes
     ----------
-    t : ndarray, shape (n_steps,)
-        Time [s].
-    q, qd, qdd : ndarray, shape (n_steps, 6)
-        Joint angles [rad], speeds [rad/s], accelerations [rad/s^2].
-    duration : float
-        Duration [s] (after any stretching).
+    trajectory : JointTrajectory
+        The move, ``t`` from 0 [s], ``q`` [rad], ``qd`` [rad/s], ``qdd`` [rad/s^2],
+        shapes (n_steps,) and (n_steps, 6).
     requested_duration : float
         The duration asked for [s].
     report : JointCheckReport or None
-        The final check against the robot, when a robot was given.
+        The final check against the robot.
     """
 
-    t: NDArray[np.float64]
-    q: NDArray[np.float64]
-    qd: NDArray[np.float64]
-    qdd: NDArray[np.float64]
-    duration: float
+    trajectory: JointTrajectory
     requested_duration: float
     report: JointCheckReport | None = None
+
+    @property
+    def t(self) -> NDArray[np.float64]:
+        """Time [s], shape (n_steps,)."""
+        return self.trajectory.t
+
+    @property
+    def q(self) -> NDArray[np.float64]:
+        """Joint angles [rad], shape (n_steps, 6)."""
+        return self.trajectory.q
+
+    @property
+    def qd(self) -> NDArray[np.float64]:
+        """Joint speeds [rad/s], shape (n_steps, 6)."""
+        return _derivative(self.trajectory.qd)
+
+    @property
+    def qdd(self) -> NDArray[np.float64]:
+        """Joint accelerations [rad/s^2], shape (n_steps, 6)."""
+        return _derivative(self.trajectory.qdd)
+
+    @property
+    def duration(self) -> float:
+        """Duration [s] (after any stretching)."""
+        return self.trajectory.duration
 
     @property
     def stretched(self) -> bool:
         """True when the duration had to be increased."""
         return self.duration > self.requested_duration + 1e-12
 
-    def to_joint_trajectory(self) -> JointTrajectory:
-        """Return the :class:`~sloshlab.trajectory.io.JointTrajectory` (t, q)."""
-        return JointTrajectory(t=self.t.copy(), q=self.q.copy())
-
     def write_csv(self, path: str | Path, *, layout: str = "headed") -> Path:
         """Write ``t, q1..q6`` [s, rad]."""
         return write_joint_csv(path, self.t, self.q, layout=layout)
+
+
+def _derivative(value: NDArray[np.float64] | None) -> NDArray[np.float64]:
+    if value is None:  # pragma: no cover - joint_move always fills qd and qdd
+        msg = "the planned move lacks its derivatives"
+        raise ConfigError(msg)
+    return value
 
 
 def joint_move(
@@ -80,7 +112,7 @@ def joint_move(
     law: str = "trapezoidal",
     order: int = 5,
     dt: float = 0.002,
-) -> JointMove:
+) -> JointTrajectory:
     """Move from ``q_start`` to ``q_end`` in ``duration`` with a law of motion.
 
     Parameters
@@ -93,6 +125,12 @@ def joint_move(
         ``"trapezoidal"``, ``"spline"`` (``order`` filters) or an analytic law.
     dt : float, optional
         Sample period [s].
+
+    Returns
+    -------
+    JointTrajectory
+        ``t`` from 0 [s], ``q``, ``qd`` and ``qdd`` filled; its ``duration`` is the
+        law's (T rounded to whole samples, a whole number of 4 dt for the FIR laws).
 
     Examples
     --------
@@ -107,13 +145,11 @@ def joint_move(
         raise ConfigError(msg)
     t, S = sample_law(law, duration, dt=dt, order=order)
     dq = qe - qs
-    return JointMove(
+    return JointTrajectory(
         t=t,
         q=qs + S[0][:, None] * dq,
         qd=S[1][:, None] * dq,
         qdd=S[2][:, None] * dq,
-        duration=float(t[-1]),
-        requested_duration=float(duration),
     )
 
 
@@ -128,7 +164,7 @@ def plan_joint_move(
     dt: float = 0.002,
     safety_factor: float = DEFAULT_SAFETY_FACTOR,
     stretch: bool = True,
-) -> JointMove:
+) -> PlannedMove:
     """Return a joint move checked against the robot, stretched until it complies.
 
     Parameters
@@ -145,8 +181,9 @@ def plan_joint_move(
 
     Returns
     -------
-    JointMove
-        With ``report`` (the passing check) and the final ``duration``.
+    PlannedMove
+        The move (``trajectory``, final ``duration``), the requested duration and
+        ``report`` (the passing check).
 
     Raises
     ------
@@ -171,19 +208,18 @@ def plan_joint_move(
     vlim = robot.velocity_limits / safety_factor
     alim = robot.acceleration_limits
     T = mv.duration
-    need = T * float(np.max(np.abs(mv.qd).max(axis=0) / vlim))
-    worst_j = int(np.argmax(np.abs(mv.qd).max(axis=0) / vlim))
+    qd_peak = np.abs(_derivative(mv.qd)).max(axis=0)
+    need = T * float(np.max(qd_peak / vlim))
+    worst_j = int(np.argmax(qd_peak / vlim))
     if alim is not None:
-        ra = np.abs(mv.qdd).max(axis=0) / alim
+        ra = np.abs(_derivative(mv.qdd)).max(axis=0) / alim
         need_a = T * math.sqrt(float(ra.max()))
         if need_a > need:
             need, worst_j = need_a, int(np.argmax(ra))
     for _ in range(60):
         report = check_joint_trajectory(robot, mv.t, mv.q, safety_factor=safety_factor)
         if report.ok:
-            return JointMove(
-                mv.t, mv.q, mv.qd, mv.qdd, mv.duration, float(duration), report
-            )
+            return PlannedMove(mv, float(duration), report)
         if not stretch:
             T_min = max(need, T)
             T_min = math.ceil(T_min / (4 * dt) - 1e-9) * 4 * dt
@@ -214,7 +250,7 @@ def return_move(
     dt: float = 0.002,
     safety_factor: float = DEFAULT_SAFETY_FACTOR,
     stretch: bool = True,
-) -> JointMove:
+) -> PlannedMove:
     """Return the move from the last row of a joint trajectory back to its first row.
 
     See :func:`plan_joint_move` for the parameters and the check.
