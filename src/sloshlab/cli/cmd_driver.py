@@ -14,11 +14,14 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="run a simulated Smart SiX driver node on ROS 1 (joint_command -> joint_states)",
         description=(
             "A stand-in for the lab's C4G driver (thesis §3.2.3) for tests and rehearsals: "
-            "subscribes to /comau_smart_six/joint_command (sensor_msgs/JointState), moves a "
+            "subscribes to comau_smart_six/joint_command (sensor_msgs/JointState), moves a "
             "kinematic arm there through a step filter bounded by the joint speed and "
-            "acceleration limits, publishes /comau_smart_six/joint_states at 500 Hz and raises "
-            "alarms (std_msgs/String on /comau_smart_six/alarms) for commands outside the "
-            "limits, jumps and missed deadlines; the arm then brakes to rest. Needs a ROS master."
+            "acceleration limits, publishes comau_smart_six/joint_states at 500 Hz and raises "
+            "alarms (std_msgs/String on comau_smart_six/alarms) for commands outside the "
+            "limits, jumps and missed deadlines; the arm then brakes to rest. Needs a ROS master "
+            "(or --backend dds). Names are relative to the node's namespace and take the ROS "
+            "arguments of either syntax: __ns:=/cell1 or from:=to (ROS 1), --ros-args -r "
+            "__ns:=/cell1 -r from:=to (ROS 2)."
         ),
     )
     p.add_argument("--robot", default="smartsix", choices=["smartsix", "racer5"])
@@ -55,12 +58,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     p.add_argument(
         "--command-topic",
-        help="default /comau_smart_six/joint_command (or /NAME/commands)",
+        help="default comau_smart_six/joint_command (or NAME/commands), relative",
     )
     p.add_argument(
-        "--state-topic", help="default /comau_smart_six/joint_states (or /joint_states)"
+        "--state-topic",
+        help="default comau_smart_six/joint_states (or joint_states), relative",
     )
-    p.add_argument("--alarm-topic", default="/comau_smart_six/alarms")
+    p.add_argument("--alarm-topic", default="comau_smart_six/alarms")
     p.add_argument(
         "--stop-after",
         "--duration",

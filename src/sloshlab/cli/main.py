@@ -140,6 +140,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
     parser = build_parser()
     raw = list(sys.argv[1:] if argv is None else argv)
+    # ROS arguments (from:=to, __ns:=/ns, --ros-args -r ... --) are for the transports
+    from sloshlab.execution import names
+
+    try:
+        ros_args, raw = names.split_ros_args(raw)
+    except SloshlabError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    names.configure(ros_args)
     args = parser.parse_args(join_negative_values(parser, raw))
     if getattr(args, "func", None) is None:
         parser.print_help()

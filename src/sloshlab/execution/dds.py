@@ -61,14 +61,20 @@ def loopback_config() -> str:
 def dds_topic_name(topic: str) -> str:
     """ROS 2 topic -> DDS topic: ``/a/b`` -> ``rt/a/b``.
 
+    A relative name is resolved in the process' namespace and remapped first
+    (:func:`sloshlab.execution.names.resolve`: ``--ros-args -r __ns:=/c1`` makes
+    ``joint_states`` the DDS topic ``rt/c1/joint_states``).
+
     >>> dds_topic_name("/comau_smartsix5_position_controller/commands")
     'rt/comau_smartsix5_position_controller/commands'
     """
+    from sloshlab.execution import names
+
     name = topic.strip()
     if not name or name == "/":
         msg = f"invalid topic name {topic!r}"
         raise RosError(msg)
-    return "rt/" + name.lstrip("/")
+    return names.dds_topic(name)
 
 
 @cache

@@ -105,8 +105,8 @@ _log = logging.getLogger(__name__)
 
 FJT_ACTION_TYPE = "control_msgs/action/FollowJointTrajectory"
 EE_ACTION_TYPE = "sloshlab_interfaces/action/ExecuteEETrajectory"
-DEFAULT_FJT_ACTION = "/pos_joint_traj_controller/follow_joint_trajectory"
-DEFAULT_EE_ACTION = "/execute_ee_trajectory"
+DEFAULT_FJT_ACTION = "pos_joint_traj_controller/follow_joint_trajectory"
+DEFAULT_EE_ACTION = "execute_ee_trajectory"
 
 # action_msgs/msg/GoalStatus
 STATUS_UNKNOWN, STATUS_ACCEPTED, STATUS_EXECUTING, STATUS_CANCELING = 0, 1, 2, 3
@@ -146,7 +146,9 @@ def _validate_action_name(name: str) -> str:
             "digits and underscores, each segment not starting with a digit"
         )
         raise ConfigError(msg)
-    return n
+    from sloshlab.execution import names  # relative names: in the namespace, remapped
+
+    return names.resolve(name.strip())
 
 
 def action_topics(name: str) -> dict[str, tuple[str, ...]]:

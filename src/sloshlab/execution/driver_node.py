@@ -44,7 +44,7 @@ def run_driver_node(
     controller: str | None = None,
     command_topic: str | None = None,
     state_topic: str | None = None,
-    alarm_topic: str = "/comau_smart_six/alarms",
+    alarm_topic: str = "comau_smart_six/alarms",
     degrees: bool = False,
     config: DriverConfig | None = None,
     duration: float | None = None,

@@ -89,7 +89,7 @@ def stream_joint_csv(
     on_ready: Callable[[Streamer], None] | None = None,
     goal_tolerance: float = 0.01,
     goal_time: float = 0.6,
-    alarm_topic: str | None = "/comau_smart_six/alarms",
+    alarm_topic: str | None = "comau_smart_six/alarms",
 ) -> PlayResult:
     """Stream a joint CSV (``t,q1..q6`` or ``q1..q6`` [rad]) to the robot.
 

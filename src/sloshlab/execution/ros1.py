@@ -12,6 +12,7 @@ Call :func:`init_node` once per process before creating endpoints.
 from __future__ import annotations
 
 import math
+import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -32,6 +33,7 @@ __all__ = [
     "MasterMonitor",
     "check_master",
     "init_node",
+    "resolve_name",
     "master_uri",
 ]
 
@@ -74,6 +76,12 @@ def init_node(
 ) -> str:
     """Start this process' rospy node (once); return its full name.
 
+    rospy resolves every relative topic name in the node's namespace and applies the
+    remapping rules. It reads them from ``sys.argv`` (``from:=to``, ``__ns:=/c1``,
+    ``__name:=n``: what roslaunch passes) and from the process' ROS arguments of
+    :func:`sloshlab.execution.names.configure`, ROS 2 syntax included (``--ros-args -r
+    __ns:=/c1``, which the ``sloshlab`` command line splits off).
+
     Raises
     ------
     RosError
@@ -83,8 +91,23 @@ def init_node(
     if rospy.core.is_initialized():
         return str(rospy.get_name())
     check_master(timeout)
-    rospy.init_node(name, anonymous=anonymous, disable_signals=True)
+    from sloshlab.execution import names
+
+    extra = names.current().ros1_argv()
+    argv = [*sys.argv, *(t for t in extra if t not in sys.argv)]
+    if any(t.startswith("__name:=") for t in argv):
+        anonymous = False  # a name given on the command line is kept as given
+    rospy.init_node(name, argv=argv, anonymous=anonymous, disable_signals=True)
     return str(rospy.get_name())
+
+
+def resolve_name(name: str) -> str:
+    """Resolve a ROS name as this process' node does (namespace, ``~``, remapping).
+
+    Call after :func:`init_node`. E.g. ``joint_states`` of a node started with
+    ``__ns:=/cell1`` is ``/cell1/joint_states``.
+    """
+    return str(import_rospy().resolve_name(name))
 
 
 def open_master_monitor(node_name: str = "sloshlab_stream") -> MasterMonitor:
@@ -167,7 +190,7 @@ class JointStatePublisher:
         from sensor_msgs.msg import JointState as RosJointState
 
         self._rospy = rospy
-        self.topic = topic
+        self.topic = str(rospy.resolve_name(topic))  # in the namespace, remapped
         self.joint_names = list(joint_names)
         self.scale = 1.0 / _DEG if degrees else 1.0
         self._pub = rospy.Publisher(
@@ -238,12 +261,12 @@ class JointStateSubscriber:
         rospy = import_rospy()
         from sensor_msgs.msg import JointState as RosJointState
 
-        self.topic = topic
+        self.topic = str(rospy.resolve_name(topic))  # in the namespace, remapped
         self.scale = _DEG if degrees else 1.0
         #: called as ``callback(state)`` for every message (may be set after creation)
         self.callback = callback
         self._state = LatestJointState(
-            f"sensor_msgs/JointState on {topic}", "is the publisher running?"
+            f"sensor_msgs/JointState on {self.topic}", "is the publisher running?"
         )
         self.count = 0
         self._sub = rospy.Subscriber(
@@ -286,7 +309,7 @@ class CommandArrayPublisher:
         rospy = import_rospy()
         from std_msgs.msg import Float64MultiArray
 
-        self.topic = topic
+        self.topic = str(rospy.resolve_name(topic))  # in the namespace, remapped
         self._pub = rospy.Publisher(topic, Float64MultiArray, queue_size=queue_size)
         self._msg = Float64MultiArray()
 
@@ -328,7 +351,7 @@ class CommandArraySubscriber:
         rospy = import_rospy()
         from std_msgs.msg import Float64MultiArray
 
-        self.topic = topic
+        self.topic = str(rospy.resolve_name(topic))  # in the namespace, remapped
         self._callback = callback
         self._latest: tuple[NDArray[np.float64], float] | None = None
         self.count = 0

@@ -50,8 +50,8 @@ __all__ = [
     "send_fjt_goal",
 ]
 
-DEFAULT_FJT_NS = "/pos_joint_traj_controller/follow_joint_trajectory"
-DEFAULT_EE_NS = "/execute_ee_trajectory"
+DEFAULT_FJT_NS = "pos_joint_traj_controller/follow_joint_trajectory"
+DEFAULT_EE_NS = "execute_ee_trajectory"
 
 
 def _actionlib() -> Any:
@@ -130,7 +130,6 @@ class _ExecServer(abc.ABC):
         import scipy.interpolate  # noqa: F401 - loaded now, not while the first goal waits
 
         self.robot = get_robot(robot_name)
-        self.ns = ns
         self.stream_config = stream_config or StreamConfig()
         if not feedback_rate > 0:
             msg = f"feedback_rate must be > 0 Hz, got {feedback_rate}"
@@ -138,6 +137,7 @@ class _ExecServer(abc.ABC):
         self.feedback_every = max(1, round(500.0 / feedback_rate))
         self.state_timeout = state_timeout
         ros1.init_node("sloshlab_action_server")
+        self.ns = ros1.resolve_name(ns)  # relative: in the node's namespace, remapped
         self.sink, self.source, self.health, self._closers = open_endpoints(
             ros1,
             joint_names=tuple(self.robot.joint_names),

@@ -414,7 +414,7 @@ class FollowJointTrajectoryServer(_Ros2ExecServer):
 
     def __init__(
         self,
-        name: str = "/pos_joint_traj_controller/follow_joint_trajectory",
+        name: str = "pos_joint_traj_controller/follow_joint_trajectory",
         robot_name: str = "smartsix",
         **kw: Any,
     ) -> None:
@@ -474,7 +474,7 @@ class EETrajectoryServer(_Ros2ExecServer):
 
     def __init__(
         self,
-        name: str = "/execute_ee_trajectory",
+        name: str = "execute_ee_trajectory",
         robot_name: str = "smartsix",
         *,
         tool: NDArray[np.float64] | None = None,
@@ -535,7 +535,7 @@ def send_fjt_goal(
     q: NDArray[np.float64],
     *,
     joint_names: Sequence[str],
-    name: str = "/pos_joint_traj_controller/follow_joint_trajectory",
+    name: str = "pos_joint_traj_controller/follow_joint_trajectory",
     timeout: float = 60.0,
 ) -> tuple[bool, int, str]:
     """Send a FollowJointTrajectory goal with rclpy; return ``(accepted, error_code, error_string)``."""
