@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import logging
+from typing import Any
 
 from sloshlab.cli._common import add_tool_argument
 
@@ -17,6 +19,12 @@ forward kinematics gives the path (the lab's 2025 files). The motion is a time l
 along that path: a cascade of FIR stages whose ratios are searched (--shape), with the
 exponential filter of the first sloshing mode (--exp-filter) as an option.
 
+Or --family NAME key=value ...: a trajectory family with its parameters, the names,
+units and defaults of the campaign file's family motions (`sloshlab trajectory NAME
+--help`; angles in degrees there, lengths in m, times in s), started from --q0 or the
+family's start configuration:
+%(families)s
+
 One container at the TCP: --radius-m, --fill-height-m, --tool-offset-m X,Y,Z (as
 predict; the tool without --tool-offset-m is the robot's lab tool, 0,0,0.08).
 Several: --tray TRAY.yaml (examples/trays/lab_2025.yaml).
@@ -27,12 +35,49 @@ summary.json and report.md (duration vs the unshaped thesis law, the kinematic b
 optional --compare-joints / --bound-joints motions; peak per container and model
 against eta_lim).
 
+--sweep predicts the optimum over the 27-point omega/zeta/fill grid (--omega-rel,
+--zeta-scale, --fill-rel); with --workers N or --scheduler ADDRESS it runs on Dask,
+the same flags and cluster as `sloshlab run`, with the same rows as serial.
+
+--verify runs the virtual experiment: DIR/verify/campaign.yaml (written here) through
+the campaign's sim backend: the container closest to its limit, executed on the
+simulated arm through the streamer, filmed by both synthetic cameras over the
+multimode liquid and measured; summary.json gets "verification" (measured peak +-
+eta_u vs eta_lim and vs the prediction), and the exit status is 3 when the measured
+peak is above eta_lim. `sloshlab run DIR/verify/campaign.yaml` repeats it.
+
 Example:
   sloshlab optimize EE.csv --robot smartsix --q0=0.4,0,-1.8,0,-1.8,-0.4 \\
       --eta-lim-mm 10 -o out/
   sloshlab optimize --joints TO_arc.csv --tray examples/trays/lab_2025.yaml \\
       --eta-lim-mm 15 -o arc/
+  sloshlab optimize --family tilting duration=1.4 psi=30 --eta-lim-mm 20 \\
+      --shape trapezoidal --verify -o tilt/
 """
+
+_LOG = logging.getLogger(__name__)
+
+
+def _families_help() -> str:
+    from sloshlab.campaign.spec import FAMILY_PARAMS
+
+    lines = []
+    for fam, table in FAMILY_PARAMS.items():
+        keys = []
+        for k, (unit, required, default) in table.items():
+            u = f" [{unit}]" if unit else ""
+            keys.append(f"{k}{u}" + ("" if required else f"={default}"))
+        lines.append(f"  {fam}: {', '.join(keys)}")
+    return "\n".join(lines)
+
+
+class _Formatter(argparse.RawDescriptionHelpFormatter):
+    """Fill in the family table only when the help is shown (no import at start-up)."""
+
+    def _format_text(self, text: str) -> str:
+        if "%(families)s" in text:
+            text = text.replace("%(families)s", _families_help())
+        return super()._format_text(text)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -41,10 +86,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         "optimize",
         help="fastest motion along a path that keeps every container under eta_lim",
         description=DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=_Formatter,
     )
     p.add_argument(
-        "path", help="EE CSV (relative, lab format) or, with --joints, a joint CSV"
+        "path",
+        nargs="?",
+        default=None,
+        help="EE CSV (relative, lab format) or, with --joints, a joint CSV (or --family)",
     )
     p.add_argument("-o", "--output", required=True, help="output directory")
     p.add_argument("--joints", action="store_true", help="the path file is a joint CSV")
@@ -137,11 +185,39 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         default=None,
         help="a rigid-body bound joint CSV: its duration is reported",
     )
+    p.add_argument(
+        "--family",
+        nargs="+",
+        default=None,
+        metavar="NAME|KEY=VALUE",
+        help="the path from a trajectory family NAME and its KEY=VALUE parameters "
+        "(listed above), instead of a file",
+    )
+    g = p.add_mutually_exclusive_group()
+    g.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="run --sweep on a local Dask cluster of N worker processes (as sloshlab run)",
+    )
+    g.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run --sweep on an existing Dask cluster, e.g. tcp://127.0.0.1:8786",
+    )
+    p.add_argument(
+        "--verify",
+        action="store_true",
+        help="virtual experiment: execute on the simulated arm, film, measure",
+    )
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
     import json
+    import time
     from pathlib import Path
 
     from sloshlab.cli._common import (
@@ -151,12 +227,13 @@ def _run(args: argparse.Namespace) -> int:
         tool_from_args,
     )
     from sloshlab.design import DesignOptions, DesignPath, optimize_motion
-    from sloshlab.design.optimize import RobustRanges, robustness_sweep
+    from sloshlab.design.optimize import RobustRanges
     from sloshlab.design.report import (
         moving_part,
         reference_peaks,
         write_outputs,
     )
+    from sloshlab.errors import ConfigError
     from sloshlab.robots import get_robot
     from sloshlab.sloshing import Container
     from sloshlab.sloshing.tray import Tray, TrayContainer, load_tray
@@ -196,7 +273,24 @@ def _run(args: argparse.Namespace) -> int:
         robust=ranges if args.robust else None,
         settle=args.settle_s,
     )
-    if args.joints:
+    if (args.path is None) == (args.family is None):
+        msg = "give the path file or --family NAME KEY=VALUE ..., one of the two"
+        raise ConfigError(msg)
+    if (args.workers is not None or args.scheduler) and not args.sweep:
+        msg = "--workers/--scheduler run the --sweep on Dask; add --sweep"
+        raise ConfigError(msg)
+    if args.workers is not None and args.workers < 1:
+        msg = f"--workers must be >= 1, got {args.workers}"
+        raise ConfigError(msg)
+    if args.family is not None:
+        if args.joints:
+            msg = "--joints reads a joint file; a --family path is an EE motion"
+            raise ConfigError(msg)
+        t_ee, transforms, q0 = _family_path(args, robot)
+        path = DesignPath.from_relative_ee(
+            robot, transforms, q0, tray.flange2tcp, t=t_ee
+        )
+    elif args.joints:
         jt = read_joint_csv(args.path)
         path = DesignPath.from_joints(robot, moving_part(jt.q), tray.flange2tcp)
     else:
@@ -208,7 +302,9 @@ def _run(args: argparse.Namespace) -> int:
             robot, ee.transforms(), q0, tray.flange2tcp, t=ee.t
         )
     result = optimize_motion(path, tray, opts)
-    sweep = robustness_sweep(result, path, tray, ranges) if args.sweep else None
+    sweep_wall = time.perf_counter()
+    sweep = _sweep(args, result, path, tray, ranges) if args.sweep else None
+    sweep_wall = time.perf_counter() - sweep_wall
     refs = {}
     if args.compare_joints:
         jt = read_joint_csv(args.compare_joints)
@@ -224,10 +320,208 @@ def _run(args: argparse.Namespace) -> int:
         }
     out = Path(args.output)
     summary = write_outputs(out, result, path, tray, sweep=sweep, references=refs)
+    if sweep is not None:
+        summary["robustness_sweep"]["executor"] = _executor_name(args)
+        summary["robustness_sweep"]["wall_s"] = sweep_wall
+    if args.verify:
+        summary["verification"] = _verify(out, result, tray, args.robot)
+    if sweep is not None or args.verify:
+        _rewrite(out, summary)
     print(
         json.dumps(
             {k: summary[k] for k in ("duration_s", "model", "containers")}, indent=1
         )
     )
     print(f"wrote {out}/ee.csv, joints.csv, eta.csv, summary.json, report.md")
+    v = summary.get("verification")
+    if v is not None:
+        verdict = "within" if v["within_limit"] else "ABOVE"
+        print(
+            f"virtual experiment, container {v['container']}: measured peak "
+            f"{v['measured_peak_mm']:.2f} +- {v['eta_u_mm']:.2f} mm, {verdict} eta_lim "
+            f"{v['eta_lim_mm']:.2f} mm (predicted {v['predicted_mm'][opts.model]:.2f} "
+            f"mm with {opts.model})"
+        )
+        if not v["within_limit"]:
+            return 3
     return 0
+
+
+def _value(text: str) -> float | str:
+    """Parse a family parameter: a number (in the family's unit), else a string."""
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def _family_path(args: argparse.Namespace, robot: Any) -> tuple[Any, Any, Any]:
+    """``(t, tcp_start2tcp (n, 4, 4), q0)`` of ``--family NAME KEY=VALUE ...``.
+
+    The family and its parameters go through the campaign file's parser (the same
+    names, units, defaults and errors as a campaign's family motion) and its EE
+    generator; the start is ``--q0`` or the family's start configuration.
+    """
+    from sloshlab.campaign.run import items_of
+    from sloshlab.campaign.spec import expand_sweep, parse_campaign
+    from sloshlab.campaign.stages import ee_motion
+    from sloshlab.cli._common import parse_configuration
+    from sloshlab.errors import ConfigError
+    from sloshlab.trajectory.io import EETrajectory
+
+    name, *pairs = args.family
+    params: dict[str, float | str] = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key or not value:
+            msg = f"--family {name}: expected KEY=VALUE, got {pair!r}"
+            raise ConfigError(msg)
+        if key in params:
+            msg = f"--family {name}: {key} given twice"
+            raise ConfigError(msg)
+        params[key] = _value(value)
+    motion: dict[str, Any] = {"name": "family", "family": name, "params": params}
+    if args.q0:
+        q0 = parse_configuration(args.q0, robot, name="--q0", deg=args.deg)
+        motion["start_q_rad"] = [float(v) for v in q0]
+    data = {"name": "optimize", "robot": args.robot, "backend": "none"}
+    try:
+        camp = parse_campaign({**data, "motions": [motion]})
+    except ConfigError as err:
+        text = str(err).replace("motions[0] (family).", "").replace("params.", "")
+        msg = f"--family {name}: {text}"
+        raise ConfigError(msg) from err
+    item = items_of(expand_sweep(camp), ".")[0]
+    t, pose = ee_motion(item)
+    return t, EETrajectory(t=t, pose=pose).transforms(), item.start_q
+
+
+def _executor_name(args: argparse.Namespace) -> str:
+    if args.scheduler:
+        return f"dask {args.scheduler}"
+    if args.workers is not None:
+        return f"dask, local cluster of {args.workers} workers"
+    return "serial"
+
+
+def _sweep(
+    args: argparse.Namespace, result: Any, path: Any, tray: Any, ranges: Any
+) -> list[dict[str, Any]]:
+    """Run the robustness sweep, serially or on the campaign's Dask cluster."""
+    import math
+
+    from sloshlab._signals import stop_signals
+    from sloshlab.design.robustness import robustness_sweep
+
+    if args.workers is None and not args.scheduler:
+        return robustness_sweep(result, path, tray, ranges)
+    from sloshlab.campaign.run import dask_client
+
+    with stop_signals():  # Ctrl-C / SIGTERM: the finally closes the cluster
+        client = dask_client(args.workers, args.scheduler)
+        try:
+            slots = max(1, sum(client.nthreads().values()))
+
+            def dask_map(f: Any, tasks: Any) -> Any:
+                return client.gather(client.map(f, tasks, pure=False))
+
+            return robustness_sweep(
+                result,
+                path,
+                tray,
+                ranges,
+                map_fn=dask_map,
+                chunk_size=max(1, math.ceil(26 / (2 * slots))),
+            )
+        finally:
+            client.close()
+            cluster = getattr(client, "cluster", None)
+            if args.scheduler is None and cluster is not None:
+                cluster.close()
+
+
+def _verify(out: Any, result: Any, tray: Any, robot: str) -> dict[str, Any]:
+    """Run the virtual experiment (campaign, sim backend, film) and judge it."""
+    import time
+    from pathlib import Path
+
+    import numpy as np
+
+    from sloshlab.campaign import run_campaign
+    from sloshlab.design.verify import (
+        VERIFY_MOTION,
+        verdict,
+        write_verification_campaign,
+    )
+    from sloshlab.errors import ConfigError
+    from sloshlab.vision import measure_experiment
+
+    w0, c0 = time.perf_counter(), time.process_time()
+    folder = Path(out) / "verify"
+    camp, k = write_verification_campaign(folder, result, tray, robot)
+    res = run_campaign(camp, folder, progress=False, report=False, log=_LOG.info)
+    rows = [r for r in res.rows if r["motion"] == VERIFY_MOTION]
+    film = next(
+        (m.get("film") for m in res.motions if m.get("motion") == VERIFY_MOTION), None
+    )
+    if res.problems or not film or film.get("status") != "ok":
+        why = "; ".join(res.problems) or (film or {}).get("reason", "no film")
+        msg = f"--verify: the virtual experiment failed ({camp}): {why}"
+        raise ConfigError(msg)
+    m = measure_experiment(folder / film["videos"])
+    if not np.isfinite(m.eta).any():
+        msg = f"--verify: no measured height in {folder / film['videos']}"
+        raise ConfigError(msg)
+    i = int(np.nanargmax(m.eta))
+    v = verdict(
+        result,
+        tray,
+        k,
+        measured_peak=float(m.eta[i]),
+        measured_u=float(m.eta_u[i]),
+        rows=rows,
+        film=film,
+    )
+    v["campaign"] = str(camp)
+    v["wall_s"] = time.perf_counter() - w0
+    v["cpu_s"] = time.process_time() - c0
+    return v
+
+
+def _rewrite(out: Any, summary: dict[str, Any]) -> None:
+    """Write summary.json again with the sweep executor and the verification."""
+    import json
+    from pathlib import Path
+
+    d = Path(out)
+    (d / "summary.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")
+    v = summary.get("verification")
+    if v is None:
+        return
+    ach = v["achieved"]
+    lines = [
+        "",
+        "## Virtual experiment (simulated arm, filmed, measured)",
+        "",
+        f"Container {v['container']}: {v['filmed']}. Campaign `{v['campaign']}`.",
+        "",
+        "| | peak [mm] |",
+        "|---|---|",
+        f"| measured (± eta_u) | {v['measured_peak_mm']:.2f} ± {v['eta_u_mm']:.2f} |",
+        f"| eta_lim | {v['eta_lim_mm']:.2f} |",
+    ]
+    for model, pk in v["predicted_mm"].items():
+        lines.append(f"| predicted, {model} (optimiser) | {pk:.2f} |")
+    for model, a in ach.items():
+        if a["peak_pred_mm"] is not None:
+            lines.append(
+                f"| predicted, {model} (achieved joints) | {a['peak_pred_mm']:.2f} |"
+            )
+    lines += [
+        "",
+        f"Measured peak within eta_lim: {v['within_limit']}; with 2 eta_u: "
+        f"{v['within_limit_with_u']}.",
+        "",
+    ]
+    with (d / "report.md").open("a", encoding="utf-8") as f:
+        f.write("\n".join(lines))
