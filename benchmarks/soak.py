@@ -23,6 +23,13 @@ and end (memory must stay flat).
 
     .venv/bin/python benchmarks/soak.py               # 30 minutes (the issue's run)
     .venv/bin/python benchmarks/soak.py --minutes 2   # a short check
+    .venv/bin/python benchmarks/soak.py --realtime 50 # stream loop and driver SCHED_RR
+
+``--realtime PRIO`` runs this process (the stream loop and every thread it starts) and
+each driver under SCHED_RR at priority PRIO (``os.sched_setscheduler``; the driver through
+``chrt -r``), as a real controller runs its streaming loop; it needs root or
+CAP_SYS_NICE. One line per episode (transport, fault, status, lateness p50/p99/max,
+commands lost) goes to stderr, so the lateness of an unexpected fault can be read back.
 
 ROS 1 uses a private roscore on a free loopback port; DDS a loopback-only domain.
 """
@@ -41,6 +48,7 @@ import tempfile
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -48,6 +56,8 @@ REPO = Path(__file__).resolve().parents[1]
 #: Every driver this soak started (each in its own session): killed on the way out,
 #: whatever ended the soak, so no orphan keeps streaming at 500 Hz.
 _DRIVERS: list[subprocess.Popen[str]] = []
+#: SCHED_RR priority of the stream loop and the drivers (0: the default scheduler).
+_RT_PRIO = 0
 sys.path.insert(0, str(REPO / "src"))
 
 DT = 0.002
@@ -114,7 +124,7 @@ class RosCore:
 class Tee:
     """Sink wrapper: records every command, optionally stalls the loop once."""
 
-    def __init__(self, sink: object) -> None:
+    def __init__(self, sink: Any) -> None:
         self.sink = sink
         self.q: list[np.ndarray] = []
         self.stall_at: int | None = None
@@ -123,7 +133,7 @@ class Tee:
     def send(
         self, q: np.ndarray, stamp: float, velocity: np.ndarray | None = None
     ) -> None:
-        self.sink.send(q, stamp)  # type: ignore[attr-defined]
+        self.sink.send(q, stamp)
         self.q.append(np.array(q))
         if self.stall_at is not None and len(self.q) == self.stall_at:
             time.sleep(self.stall_s)
@@ -157,8 +167,10 @@ def soak(
 
     def start_driver(q0: np.ndarray | None = None) -> subprocess.Popen[str]:
         extra = [] if q0 is None else ["--q0", ",".join(f"{x:.12f}" for x in q0)]
+        chrt = ["chrt", "-r", str(_RT_PRIO)] if _RT_PRIO > 0 else []
         proc = subprocess.Popen(
             [
+                *chrt,
                 sys.executable,
                 "-m",
                 "sloshlab",
@@ -191,7 +203,7 @@ def soak(
         from sloshlab.execution import dds as tr  # type: ignore[no-redef]
     received = [0]
 
-    def endpoints() -> tuple[object, object, object]:
+    def endpoints() -> tuple[Any, Any, Any]:
         # (re)registered with the current master (ROS 1 nodes do not re-register with a
         # restarted roscore by themselves)
         return (
@@ -210,7 +222,7 @@ def soak(
     a = np.array(robot.start_configurations["matrix2024"], dtype=float)
     b = a + np.array([0.5, 0.2, -0.2, 0.4, 0.3, 0.6])
     faults = ["stall", "feedback"] + (["master"] if core is not None else [])
-    stats: dict[str, object] = {
+    stats: dict[str, Any] = {
         "episodes": 0,
         "faults": {f: 0 for f in faults},
         "sent": 0,
@@ -221,6 +233,7 @@ def soak(
         "not_followed": [],
         "driver_restarts": 0,
         "driver_alarms": [],
+        "p50_ms": [],
         "p99_ms": [],
         "max_ms": 0.0,
         "statuses": {},
@@ -280,7 +293,7 @@ def soak(
             else float(np.abs(fb.ordered(robot.joint_names) - res.final_q).max())
         )
         if err > 0.01:
-            stats["not_followed"].append((k_ep, fault, res.status, err))  # type: ignore[attr-defined]
+            stats["not_followed"].append((k_ep, fault, res.status, err))
         if fb is not None and (err > 0.01 or fault == "feedback"):
             # the driver may have latched an alarm (a 0.3 s freeze is a missed deadline):
             # restart it where the arm is, as an operator resets the C4G
@@ -289,12 +302,12 @@ def soak(
             if "alarms" in out and " 0 alarms" not in out:
                 stats["driver_alarms"].append(
                     (k_ep, fault, out.strip().splitlines()[-1])
-                )  # type: ignore[attr-defined]
+                )
             for e in (counter, source, sink):
-                e.close()  # type: ignore[attr-defined]
+                e.close()
             drv = start_driver(fb.ordered(robot.joint_names))
             source, sink, counter = endpoints()
-            stats["driver_restarts"] = int(stats["driver_restarts"]) + 1  # type: ignore[call-overload]
+            stats["driver_restarts"] = int(stats["driver_restarts"]) + 1
             t_restart = time.monotonic()
             while True:  # a state from the new driver, not the old one's last
                 st_new = source.latest()
@@ -307,23 +320,35 @@ def soak(
             sink.wait_for_subscribers(2 if backend == "ros1" else 1, 30)
             time.sleep(0.5)
         lost = len(tee.q) - (received[0] - n0)
-        stats["sent"] = int(stats["sent"]) + len(tee.q)  # type: ignore[call-overload]
+        stats["sent"] = int(stats["sent"]) + len(tee.q)
         key = "lost_in_faults" if fault else "lost_outside_faults"
-        stats[key] = int(stats[key]) + max(0, lost)  # type: ignore[call-overload]
+        stats[key] = int(stats[key]) + max(0, lost)
         c = np.array(tee.q)
         v_last = np.abs(np.diff(c[-2:], axis=0)).max() / DT if c.shape[0] > 1 else 0.0
-        if v_last > 0.5 * float(np.min(robot.acceleration_limits)) * DT + 1e-9:
+        a_lim = robot.acceleration_limits
+        assert a_lim is not None  # the Smart SiX has them
+        if v_last > 0.5 * float(np.min(a_lim)) * DT + 1e-9:
             stats["all_at_rest"] = False
-            stats["not_at_rest"].append((k_ep, fault, res.status, v_last))  # type: ignore[attr-defined]
+            stats["not_at_rest"].append((k_ep, fault, res.status, v_last))
         stats["episodes"] = k_ep
         if fault:
-            stats["faults"][fault] += 1  # type: ignore[index]
+            stats["faults"][fault] += 1
         sts = stats["statuses"]
         sts[f"{fault or 'none'}:{res.status}"] = (
             sts.get(f"{fault or 'none'}:{res.status}", 0) + 1
-        )  # type: ignore[attr-defined]
-        stats["p99_ms"].append(res.stats["p99"] * 1e3)  # type: ignore[attr-defined]
-        stats["max_ms"] = max(float(stats["max_ms"]), res.stats["max"] * 1e3)  # type: ignore[arg-type]
+        )
+        stats["p50_ms"].append(res.stats["p50"] * 1e3)
+        stats["p99_ms"].append(res.stats["p99"] * 1e3)
+        print(
+            f"{time.strftime('%H:%M:%S')} {backend} ep {k_ep} fault={fault} "
+            f"status={res.status} sent={len(tee.q)} lost={lost} err={err:.4f} rad "
+            f"late p50/p99/max={res.stats['p50'] * 1e3:.2f}/"
+            f"{res.stats['p99'] * 1e3:.2f}/{res.stats['max'] * 1e3:.2f} ms "
+            f"rss={_rss_kib()} kiB",
+            file=sys.stderr,
+            flush=True,
+        )
+        stats["max_ms"] = max(float(stats["max_ms"]), res.stats["max"] * 1e3)
         if fault == "feedback" or fault == "master":
             time.sleep(0.5)  # let the driver's queued states drain
     stats["rss_kib"] = {"start": rss0, "end": _rss_kib()}
@@ -334,7 +359,10 @@ def soak(
         if stats["driver_restarts"]
         else "",
     }
-    stats["p99_ms"] = float(np.median(stats["p99_ms"])) if stats["p99_ms"] else 0.0  # type: ignore[arg-type]
+    for key in ("p50_ms", "p99_ms"):
+        vals = list(stats[key])
+        stats[key] = float(np.median(vals)) if vals else 0.0
+        stats[key.replace("_ms", "_worst_ms")] = float(max(vals)) if vals else 0.0
     for e in (counter, source, sink):
         e.close()
     os.killpg(drv.pid, signal.SIGTERM)
@@ -351,11 +379,24 @@ def main() -> int:
     )
     ap.add_argument("--backend", choices=["ros1", "dds", "both"], default="both")
     ap.add_argument("--seed", type=int, default=14)
+    ap.add_argument(
+        "--realtime",
+        type=int,
+        default=0,
+        metavar="PRIO",
+        help="run the stream loop and the drivers under SCHED_RR at this priority "
+        "(1-99; default 0: the normal scheduler)",
+    )
     args = ap.parse_args()
+    global _RT_PRIO  # noqa: PLW0603 - read by start_driver
+    if args.realtime > 0:
+        # before any thread starts: rospy's and cyclonedds' threads inherit the policy
+        os.sched_setscheduler(0, os.SCHED_RR, os.sched_param(args.realtime))
+        _RT_PRIO = args.realtime
     rng = np.random.default_rng(args.seed)
     backends = ["ros1", "dds"] if args.backend == "both" else [args.backend]
     per = args.minutes * 60.0 / len(backends)
-    report: dict[str, object] = {"minutes": args.minutes}
+    report: dict[str, Any] = {"minutes": args.minutes, "realtime": args.realtime}
     with tempfile.TemporaryDirectory(prefix="sloshlab-soak-") as tmp:
         env = dict(
             os.environ,
@@ -373,9 +414,14 @@ def main() -> int:
             core = RosCore(Path(tmp))
             os.environ["ROS_MASTER_URI"] = env["ROS_MASTER_URI"] = core.uri
             core.start()
+        from sloshlab._signals import stop_signals
+
         try:
-            for be in backends:
-                report[be] = soak(be, per, rng, env, core if be == "ros1" else None)
+            # SIGTERM/SIGHUP/SIGINT (even inherited ignored) raise KeyboardInterrupt here,
+            # so the finally below kills every driver and the roscore
+            with stop_signals():
+                for be in backends:
+                    report[be] = soak(be, per, rng, env, core if be == "ros1" else None)
         finally:
             for proc in _DRIVERS:
                 if proc.poll() is None:
@@ -386,9 +432,9 @@ def main() -> int:
     print(json.dumps(report, indent=2, default=str))
     ok = all(
         isinstance(report[be], dict)
-        and report[be]["lost_outside_faults"] == 0  # type: ignore[index]
-        and report[be]["all_at_rest"]  # type: ignore[index]
-        and not [x for x in report[be]["not_followed"] if x[1] is None]  # type: ignore[index]
+        and report[be]["lost_outside_faults"] == 0
+        and report[be]["all_at_rest"]
+        and not [x for x in report[be]["not_followed"] if x[1] is None]
         for be in backends
     )
     return 0 if ok else 1
