@@ -26,6 +26,7 @@ __all__ = [
     "pose_vectors_from_transforms",
     "quat_about_axis",
     "quat_from_matrix",
+    "quat_from_yaw_tilt",
     "quat_multiply",
     "quat_wxyz_from_xyzw",
     "quat_xyzw_from_wxyz",
@@ -135,6 +136,29 @@ def quat_from_matrix(R: npt.ArrayLike) -> NDArray[np.float64]:
     q = Rotation.from_matrix(flat).as_quat()
     q = np.where(q[:, 3:4] < 0, -q, q)
     return np.asarray(q.reshape(*R_arr.shape[:-2], 4), dtype=np.float64)
+
+
+def quat_from_yaw_tilt(yaw: npt.ArrayLike, tilt: npt.ArrayLike) -> NDArray[np.float64]:
+    """Return the quaternions (x, y, z, w), ``w >= 0``, of ``Rz(yaw) @ Rx(tilt)``.
+
+    A yaw about the start TCP z-axis after a tilt about its x-axis (the test motions'
+    two rotations, :mod:`sloshlab.trajectory.shaping`).
+
+    Parameters
+    ----------
+    yaw, tilt : array-like, shape (...)
+        Angles [rad], broadcast together.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+
+    Examples
+    --------
+    >>> quat_from_yaw_tilt(np.pi / 2, 0.0).round(12).tolist()
+    [0.0, 0.0, 0.707106781187, 0.707106781187]
+    """
+    return quat_from_matrix(rot_z(yaw) @ rot_x(tilt))
 
 
 def transforms_from_pose_vectors(

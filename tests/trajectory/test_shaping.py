@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.signal import cont2discrete
 
 from sloshlab.errors import ConfigError, ShapeError
@@ -187,7 +189,9 @@ def test_bad_shaping_inputs() -> None:
     pose[1, 6] = 2.0
     with pytest.raises(ShapeError, match="norm"):
         shape_ee_trajectory(
-            EETrajectory(t=np.arange(4) * 0.002, pose=pose), OMEGA, ZETA
+            EETrajectory(t=np.arange(4, dtype=np.float64) * 0.002, pose=pose),
+            OMEGA,
+            ZETA,
         )
 
 
@@ -210,3 +214,33 @@ def test_shape_accepts_the_lab_files_printed_time_and_refuses_a_skipped_sample()
         shape_ee_trajectory(
             EETrajectory(t_bad, np.delete(pose, 250, axis=0)), 19.05, 0.0051
         )
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    st.floats(-7.0, 7.0, allow_nan=False),
+    st.floats(-3.0, 3.0, allow_nan=False),
+)
+def test_quat_from_yaw_tilt_is_yaw_after_tilt(yaw: float, tilt: float) -> None:
+    from sloshlab.frames import quat_about_axis, quat_from_yaw_tilt, quat_multiply
+
+    q = quat_from_yaw_tilt(np.array([yaw]), np.array([tilt]))[0]
+    # independent: the Hamilton product of the two axis rotations (z after x)
+    ref = quat_multiply(
+        quat_about_axis([0, 0, 1], yaw), quat_about_axis([1, 0, 0], tilt)
+    )
+    ref = -ref if ref[3] < 0 else ref
+    assert q[3] >= 0
+    np.testing.assert_allclose(abs(float(q @ ref)), 1.0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        matrix_from_quat(q),
+        np.array(
+            [
+                [np.cos(yaw), -np.sin(yaw) * np.cos(tilt), np.sin(yaw) * np.sin(tilt)],
+                [np.sin(yaw), np.cos(yaw) * np.cos(tilt), -np.cos(yaw) * np.sin(tilt)],
+                [0.0, np.sin(tilt), np.cos(tilt)],
+            ]
+        ),
+        rtol=0,
+        atol=1e-12,
+    )

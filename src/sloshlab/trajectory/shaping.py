@@ -33,7 +33,7 @@ from sloshlab.frames import (
     matrices_from_rotvecs,
     matrix_from_quat,
     quat_from_matrix,
-    rot_x,
+    quat_from_yaw_tilt,
     rot_y,
     rot_z,
     unwrapped_rotvecs,
@@ -328,7 +328,7 @@ def shape_motion(
     vel, acc = f(motion.linear_velocity), f(motion.linear_acceleration)
     yaw, tilt = f(motion.yaw), f(motion.tilt)
     n = pos.shape[0]
-    q = _quat_from_yaw_tilt(yaw[:, 0], tilt[:, 0])
+    q = quat_from_yaw_tilt(yaw[:, 0], tilt[:, 0])
     omega = np.zeros((n, 3))
     alpha = np.zeros((n, 3))
     omega[:, 0], alpha[:, 0] = tilt[:, 1], tilt[:, 2]
@@ -347,14 +347,6 @@ def shape_motion(
         tilt=tilt,
         duration=motion.duration + (N - 1) * dt,
     )
-
-
-def _quat_from_yaw_tilt(
-    yaw: NDArray[np.float64], tilt: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    R = rot_z(yaw) @ rot_x(tilt)
-    q = quat_from_matrix(R)
-    return np.where(q[:, 3:4] < 0, -q, q)
 
 
 def shape_ee_trajectory(
