@@ -224,3 +224,17 @@ def test_bad_input_errors() -> None:
         fs.step([1.0])
     with pytest.raises(ConfigError, match="dt"):
         fir_trajectory(1.0, [0.1], dt=0.0)
+
+
+def test_a_six_axis_law_is_a_joint_trajectory() -> None:
+    h = np.array([0.5, -0.2, 0.1, 0.0, 0.3, -1.0])
+    law = fir_trajectory(h, trapezoidal_time_constants(1.0))
+    jt = law.to_joint_trajectory()
+    np.testing.assert_array_equal(jt.q, law.q)
+    assert jt.qd is not None and jt.qdd is not None
+    np.testing.assert_array_equal(jt.qd, law.qd)
+    # rest to rest: q(0) = 0, q(T) = h, at rest at both ends
+    np.testing.assert_allclose(jt.at(jt.t[-1]), h, rtol=0, atol=1e-12)
+    assert np.abs(jt.qd[[0, -1]]).max() < 1e-12
+    with pytest.raises(ShapeError, match="1 axes is not a joint trajectory"):
+        fir_trajectory(1.0, trapezoidal_time_constants(1.0)).to_joint_trajectory()

@@ -71,6 +71,13 @@ MATRIX_NAME_PATTERN = re.compile(
 class Motion:
     """An end-effector test motion with exact derivatives.
 
+    Not a second :class:`~sloshlab.trajectory.io.EETrajectory`: that one is the pose
+    samples a file holds (``t``, ``pose``); a ``Motion`` is a *generated* motion, the
+    same samples plus what only the generator knows (the exact analytic velocities and
+    accelerations, the yaw and tilt series the sloshing models take, the start
+    configuration, the idle prefix, the parameters). :meth:`to_ee_trajectory` keeps the
+    samples and drops the rest.
+
     Attributes
     ----------
     name : str

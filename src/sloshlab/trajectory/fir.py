@@ -33,6 +33,14 @@ every bound ``q_max^(i) = q_max^(i-1) / T_i`` is attained (time-optimal, as ruck
 Two implementations agree to 1e-12: :func:`fir_filter` (batch, vectorised, for
 planning) and :class:`FirStreamer` (circular buffers, one sample per call, for online
 use).
+
+:class:`FirTrajectory` is a *motion law*, not a joint trajectory: any number of axes in
+any unit (a normalised ``s`` in [0, 1], a position in m, an angle in rad), with every
+derivative up to the cascade's order ``n`` and the :class:`FirDesign` that made it.
+Joint moves are built from such a law (:func:`sloshlab.trajectory.joint_move`, eqs.
+3.11-3.12) and are the one joint type,
+:class:`~sloshlab.joint_trajectory.JointTrajectory`; a FIR cascade run directly on the
+six joints becomes one with :meth:`FirTrajectory.to_joint_trajectory`.
 """
 
 from __future__ import annotations
@@ -47,6 +55,7 @@ from numpy.typing import NDArray
 
 from sloshlab._validation import check_finite
 from sloshlab.errors import ConfigError, ShapeError
+from sloshlab.joint_trajectory import N_JOINTS, JointTrajectory
 
 __all__ = [
     "FirDesign",
@@ -287,7 +296,7 @@ def design_fir(
 
 @dataclass(frozen=True, slots=True)
 class FirTrajectory:
-    """A FIR-generated trajectory with all its derivatives.
+    """A FIR-generated motion law with all its derivatives (any axes, any unit).
 
     Attributes
     ----------
@@ -328,6 +337,25 @@ class FirTrajectory:
     def peaks(self) -> NDArray[np.float64]:
         """Peak |q^(j)| per order and axis, shape (n + 1, n_axes)."""
         return np.asarray(np.abs(self.derivatives).max(axis=1), dtype=np.float64)
+
+    def to_joint_trajectory(self) -> JointTrajectory:
+        """Return the law as a joint trajectory, when its six axes are the joints [rad].
+
+        ``q``, ``qd`` and ``qdd`` (zeros for a 1-filter cascade) become the
+        trajectory's; higher derivatives are dropped.
+
+        Raises
+        ------
+        ShapeError
+            The law does not have 6 axes.
+        """
+        if self.derivatives.shape[2] != N_JOINTS:
+            msg = (
+                f"a FIR law of {self.derivatives.shape[2]} axes is not a joint "
+                f"trajectory; expected {N_JOINTS} axes (the joints)"
+            )
+            raise ShapeError(msg)
+        return JointTrajectory(t=self.t, q=self.q, qd=self.qd, qdd=self.qdd)
 
 
 def _moving_average(
