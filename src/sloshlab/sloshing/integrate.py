@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit, prange
 from numpy.typing import NDArray
 
+from sloshlab.errors import ShapeError
 from sloshlab.sloshing.models.multimode import rhs_multimode
 from sloshlab.sloshing.models.nonlinear_modal import rhs_nmm
 from sloshlab.sloshing.models.pendulum import (
@@ -156,6 +157,17 @@ def _rk4_one(
     return -1
 
 
+@njit(cache=True, error_model="numpy")
+def _member(b: int, n: int) -> int:
+    """Row of a broadcast operand (``n`` rows: 1 or the batch size) for member ``b``.
+
+    The one indexing rule of both batch drivers: row 0 when the operand is shared,
+    row ``b`` otherwise. Branch-free on purpose: ``prange`` indices are unsigned, and
+    numba unifies an unsigned and a signed branch result to float64.
+    """
+    return b * (n != 1)
+
+
 @njit(cache=True, error_model="numpy", parallel=True)
 def _rk4_many(
     model_id: int,
@@ -173,10 +185,16 @@ def _rk4_many(
     bu = U.shape[0]
     bp = P.shape[0]
     for b in prange(n_batch):
-        iu = np.int64(b) % np.int64(bu)
-        ip = np.int64(b) % np.int64(bp)
         fail[b] = _rk4_one(
-            model_id, t0, dt, U[iu], X0[b], P[ip], out[b], n_check, limit
+            model_id,
+            t0,
+            dt,
+            U[_member(b, bu)],
+            X0[b],
+            P[_member(b, bp)],
+            out[b],
+            n_check,
+            limit,
         )
 
 
@@ -193,14 +211,20 @@ def _rk4_serial(
     limit: float,
     fail: np.ndarray,
 ) -> None:
-    B = out.shape[0]
+    n_batch = out.shape[0]
     bu = U.shape[0]
     bp = P.shape[0]
-    for b in range(B):
-        iu = min(b, bu - 1)
-        ip = min(b, bp - 1)
+    for b in range(n_batch):
         fail[b] = _rk4_one(
-            model_id, t0, dt, U[iu], X0[b], P[ip], out[b], n_check, limit
+            model_id,
+            t0,
+            dt,
+            U[_member(b, bu)],
+            X0[b],
+            P[_member(b, bp)],
+            out[b],
+            n_check,
+            limit,
         )
 
 
@@ -296,7 +320,7 @@ def key_cache_on_sources(dispatchers: Sequence[Any], sources: Iterable[Path]) ->
 MODEL_SOURCES = tuple(sorted((Path(__file__).resolve().parent / "models").glob("*.py")))
 
 key_cache_on_sources(
-    (rhs, _rk4_one, _rk4_many, _rk4_serial, _fill_inputs), MODEL_SOURCES
+    (rhs, _member, _rk4_one, _rk4_many, _rk4_serial, _fill_inputs), MODEL_SOURCES
 )
 
 
@@ -336,12 +360,12 @@ def rk4_batch(
         Right-hand side (see :data:`MODEL_IDS`).
     t0, dt : float
         Start time and step [s].
-    U : ndarray, shape (B_u, n_steps, 9)
-        Inputs at the grid points; ``B_u`` is 1 or the batch size.
+    U : ndarray, shape (B_u, n_steps, 13)
+        Inputs at the grid points; ``B_u`` is 1 (shared) or the batch size B.
     X0 : ndarray, shape (B, n_states)
         Initial states.
     P : ndarray, shape (B_p, n_params)
-        Parameters; ``B_p`` is 1 or the batch size.
+        Parameters; ``B_p`` is 1 (shared) or the batch size B.
     n_check : int
         Number of leading states checked against ``limit``.
     limit : float
@@ -352,11 +376,23 @@ def rk4_batch(
     states : ndarray, shape (B, n_steps, n_states)
     fail : ndarray, shape (B,)
         Index of the first bad sample per member, -1 where none.
+
+    Raises
+    ------
+    ShapeError
+        When ``U`` or ``P`` has neither 1 nor B rows.
     """
     U = np.ascontiguousarray(U, dtype=np.float64)
     X0 = np.ascontiguousarray(X0, dtype=np.float64)
     P = np.ascontiguousarray(P, dtype=np.float64)
     B = X0.shape[0]
+    for name, rows in (("U", U.shape[0]), ("P", P.shape[0])):
+        if rows not in (1, B):
+            msg = (
+                f"rk4_batch: {name} has {rows} rows; it must have 1 (shared by every "
+                f"member) or one per member ({B})"
+            )
+            raise ShapeError(msg)
     out = np.zeros((B, U.shape[1], X0.shape[1]))
     fail = np.full(B, -1, dtype=np.int64)
     runner = _rk4_many if B >= 8 else _rk4_serial

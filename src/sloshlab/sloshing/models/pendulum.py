@@ -62,6 +62,8 @@ import math
 import numpy as np
 from numba import njit
 
+from sloshlab.sloshing.models._yaw import liquid_yaw
+
 __all__ = ["rhs_pend_planar", "rhs_pend_yx_schoen", "rhs_pend_yx_tilt", "rhs_pend_zy"]
 
 
@@ -73,40 +75,12 @@ def rhs_pend_yx_schoen(
     w = p[0]
     z = p[1]
     l = p[3]
-    kj = p[7]
-    mode = int(p[8])
     nl = p[9] > 0.5
     phy = x[0]
     phx = x[1]
     vy = x[2]
     vx = x[3]
-    if mode == 0:
-        thl = 0.0
-        thdl = 0.0
-        thddl = 0.0
-        out[4] = 0.0
-        out[5] = 0.0
-    elif mode == 1:
-        thl = x[4]
-        thdl = x[5]
-        thddl = kj * (u[4] - thdl)
-        out[4] = thdl
-        out[5] = thddl
-    else:
-        thl = u[3]
-        thdl = u[4]
-        thddl = u[5]
-        out[4] = 0.0
-        out[5] = 0.0
-    if mode == 0:
-        c = 1.0
-        s = 0.0
-    elif mode == 1:
-        c = math.cos(thl)
-        s = math.sin(thl)
-    else:
-        c = u[9]
-        s = u[10]
+    c, s, thdl, thddl = liquid_yaw(x, u, p, out)
     ax = u[0]
     ay = u[1]
     geff = w * w + u[2] / l

@@ -64,10 +64,10 @@ x_dot, y_dot``.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
+
+from sloshlab.sloshing.models._yaw import liquid_yaw
 
 __all__ = ["P_LAYOUT", "rhs_smd_schoen", "rhs_smd_tilt"]
 
@@ -96,41 +96,13 @@ def rhs_smd_schoen(
     g = p[2]
     alpha = p[4]
     wexp = p[5]
-    kj = p[7]
-    mode = int(p[8])
     nl = p[9] > 0.5
     qx = x[0]
     qy = x[1]
     vx = x[2]
     vy = x[3]
-    if mode == 0:
-        thl = 0.0
-        thdl = 0.0
-        thddl = 0.0
-        out[4] = 0.0
-        out[5] = 0.0
-    elif mode == 1:
-        thl = x[4]
-        thdl = x[5]
-        thddl = kj * (u[4] - thdl)
-        out[4] = thdl
-        out[5] = thddl
-    else:
-        thl = u[3]
-        thdl = u[4]
-        thddl = u[5]
-        out[4] = 0.0
-        out[5] = 0.0
+    c, s, thdl, thddl = liquid_yaw(x, u, p, out)
     w2 = w * w
-    if mode == 0:
-        c = 1.0
-        s = 0.0
-    elif mode == 1:
-        c = math.cos(thl)
-        s = math.sin(thl)
-    else:
-        c = u[9]
-        s = u[10]
     kd = thdl * thdl - w2 * (1.0 + u[2] / g)
     bx = (
         -2.0 * z * w * vx + 2.0 * thdl * vy + kd * qx + thddl * qy - c * u[0] - s * u[1]
