@@ -12,6 +12,7 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/launch", ["launch/driver_side.launch.py"]),
+        ("share/" + package_name + "/config", ["config/smartsix.yaml", "config/racer5.yaml"]),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from _exec_support import REPO
 
 pytestmark = pytest.mark.ros
@@ -65,15 +66,23 @@ def test_driver_side_launch_file(ros_master, ros_node, robot, tmp_path, robot_no
         ROS_MASTER_URI=ros_master,
     )
     tag = f"/rl{os.getpid()}"
+    # the nodes' options are ROS parameters: the robot's YAML, edited as a user would
+    params = yaml.safe_load(
+        (REPO / "ros/sloshlab_ros/config/smartsix.yaml").read_text()
+    )
+    for node in ("fjt_action_server", "ee_action_server"):
+        params[node].update(overrun="warn", watchdog_ms=1000.0)  # 2 loaded cores
+    params_file = tmp_path / "cell.yaml"
+    params_file.write_text(yaml.safe_dump(params))
     cmd = [
         "roslaunch",
         "sloshlab_ros",
         "driver_side.launch",
+        f"params:={params_file}",
         f"command_topic:={tag}/joint_command",
         f"state_topic:={tag}/joint_states",
         f"ee_action:={tag}/ee",
         f"fjt_action:={tag}/fjt",
-        "overrun:=warn",
     ]
     if robot_node == "mujoco":
         cmd.append("simulated_robot:=true")
@@ -114,6 +123,11 @@ def test_driver_side_launch_file(ros_master, ros_node, robot, tmp_path, robot_no
                     raise
                 time.sleep(0.5)
         assert out.ok, out
+        # the YAML reached the nodes' private parameters
+        import rospy
+
+        assert rospy.get_param("/fjt_action_server/overrun") == "warn"
+        assert rospy.get_param("/comau_smart_six_driver/rate_hz") == 500.0
         time.sleep(0.1)
         np.testing.assert_allclose(
             states.latest().ordered(robot.joint_names), q1, rtol=0, atol=1e-3
@@ -135,3 +149,12 @@ def test_driver_side_launch_file(ros_master, ros_node, robot, tmp_path, robot_no
     while _pids_with(f"{tag}/joint_command") and time.monotonic() < end:
         time.sleep(0.1)
     assert _pids_with(f"{tag}/joint_command") == []
+
+
+def test_launch_files_take_parameters_not_eval_glue():
+    """The options travel as ROS parameters (rosparam / parameters=[...]), no $(eval)."""
+    ros1 = (REPO / "ros/sloshlab_ros/launch/driver_side.launch").read_text()
+    assert "$(eval" not in ros1
+    assert '<rosparam file="$(arg params)" command="load"/>' in ros1
+    ros2 = (REPO / "ros/sloshlab_ros2/launch/driver_side.launch.py").read_text()
+    assert "OpaqueFunction" not in ros2 and "parameters=[" in ros2

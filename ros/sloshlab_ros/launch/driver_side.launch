@@ -8,47 +8,56 @@
     roslaunch sloshlab_ros driver_side.launch simulated_robot:=true     # the MuJoCo robot instead
         # of the kinematic driver (sloshlab simulate-robot in ROS 1 serve mode, issue 8)
     roslaunch sloshlab_ros driver_side.launch controller:=comau_smartsix5_position_controller
-        # stream std_msgs/Float64MultiArray to a simulated robot's /<controller>/commands and read
-        # /joint_states (the thesis' Gazebo topics; the MuJoCo robot of sloshlab.simulation)
+        # stream std_msgs/Float64MultiArray to a simulated robot's NAME/commands and read
+        # joint_states (the thesis' Gazebo topics; the MuJoCo robot of sloshlab.simulation)
+    roslaunch sloshlab_ros driver_side.launch params:=/path/my_cell.yaml
+        # the nodes' ROS parameters from another file (the default: config/<robot>.yaml)
 
-  Topic names are arguments and are applied by remapping, so the nodes keep their defaults.
+  The nodes' options are ROS parameters: config/<robot>.yaml is loaded with rosparam, one
+  section per node (its private ~parameters). The names are relative, so the whole set-up
+  can be pushed into a namespace (<include ns="cell1" .../> or ROS_NAMESPACE=/cell1), and the
+  topic arguments are remappings.
 -->
 <launch>
-  <arg name="robot" default="smartsix" doc="smartsix or racer5"/>
+  <arg name="robot" default="smartsix" doc="smartsix or racer5 (selects config/ROBOT.yaml)"/>
+  <arg name="params" default="$(find sloshlab_ros)/config/$(arg robot).yaml"
+       doc="the nodes' ROS parameters (rosparam YAML, one section per node)"/>
   <arg name="simulated_driver" default="true" doc="start sloshlab's simulated C4G driver"/>
   <arg name="simulated_robot" default="false" doc="start the MuJoCo robot (replaces the simulated driver)"/>
   <arg name="start" default="matrix2024" doc="simulated robot: initial configuration by name"/>
   <arg name="degrees" default="false" doc="the driver topics carry degrees (old driver)"/>
-  <arg name="command_topic" default="/comau_smart_six/joint_command"/>
-  <arg name="state_topic" default="/comau_smart_six/joint_states"/>
-  <arg name="controller" default="" doc="if set, stream to /NAME/commands instead of the driver"/>
-  <arg name="deadline_ms" default="50" doc="simulated driver: longest gap between commands while moving"/>
-  <arg name="ee_action" default="/execute_ee_trajectory"/>
-  <arg name="fjt_action" default="/pos_joint_traj_controller/follow_joint_trajectory"/>
+  <arg name="command_topic" default="comau_smart_six/joint_command" doc="remapping of the command topic"/>
+  <arg name="state_topic" default="comau_smart_six/joint_states" doc="remapping of the state topic"/>
+  <arg name="controller" default="" doc="if set, stream to NAME/commands instead of the driver"/>
+  <arg name="ee_action" default="execute_ee_trajectory"/>
+  <arg name="fjt_action" default="pos_joint_traj_controller/follow_joint_trajectory"/>
   <arg name="tool" default="0,0,0.08" doc="TCP offset in the flange frame x,y,z [m] (lab container: 80 mm)"/>
-  <arg name="overrun" default="stop" doc="stop (safe stop on a missed deadline) or warn"/>
-  <arg name="max_lateness_ms" default="10"/>
 
-  <arg name="_deg" value="$(eval '--topic-degrees' if arg('degrees') else '')"/>
-  <arg name="_target" value="$(eval ('--controller ' + arg('controller')) if arg('controller') else ('--command-topic ' + arg('command_topic') + ' --state-topic ' + arg('state_topic')))"/>
-  <arg name="_srv_deg" value="$(eval '' if arg('controller') else arg('_deg'))"/>
-  <arg name="_stream" value="--robot $(arg robot) --overrun $(arg overrun) --max-lateness-ms $(arg max_lateness_ms) $(arg _target)"/>
+  <rosparam file="$(arg params)" command="load"/>
+  <remap from="comau_smart_six/joint_command" to="$(arg command_topic)"/>
+  <remap from="comau_smart_six/joint_states" to="$(arg state_topic)"/>
 
-  <arg name="_kinematic_driver" value="$(eval arg('simulated_driver') and not arg('simulated_robot'))"/>
-  <node if="$(arg _kinematic_driver)" pkg="sloshlab_ros" type="driver_node" name="comau_smart_six_driver"
-        output="screen" required="true"
-        args="--robot $(arg robot) --deadline-ms $(arg deadline_ms) $(arg _deg) --command-topic $(arg command_topic) --state-topic $(arg state_topic)"/>
+  <group if="$(arg simulated_driver)">
+    <node unless="$(arg simulated_robot)" pkg="sloshlab_ros" type="driver_node"
+          name="comau_smart_six_driver" output="screen" required="true">
+      <param name="controller" value="$(arg controller)"/>
+      <param name="topic_degrees" value="$(arg degrees)"/>
+    </node>
+  </group>
 
   <node if="$(arg simulated_robot)" pkg="sloshlab_ros" type="sim_robot_node" name="simulated_robot"
-        output="screen" required="true" args="--robot $(arg robot) --start $(arg start)">
-    <!-- the simulated robot serves the lab's topic names; the arguments rename them -->
-    <remap from="/comau_smart_six/joint_command" to="$(arg command_topic)"/>
-    <remap from="/comau_smart_six/joint_states" to="$(arg state_topic)"/>
-  </node>
+        output="screen" required="true" args="--robot $(arg robot) --start $(arg start)"/>
 
   <node pkg="sloshlab_ros" type="ee_action_server" name="ee_action_server" output="screen"
-        args="$(arg _stream) $(arg _srv_deg) --ns $(arg ee_action) --tool-offset-m $(arg tool)"/>
+        args="--tool-offset-m $(arg tool)">
+    <param name="action_name" value="$(arg ee_action)"/>
+    <param name="controller" value="$(arg controller)"/>
+    <param name="topic_degrees" value="$(arg degrees)"/>
+  </node>
 
-  <node pkg="sloshlab_ros" type="fjt_action_server" name="fjt_action_server" output="screen"
-        args="$(arg _stream) $(arg _srv_deg) --ns $(arg fjt_action)"/>
+  <node pkg="sloshlab_ros" type="fjt_action_server" name="fjt_action_server" output="screen">
+    <param name="action_name" value="$(arg fjt_action)"/>
+    <param name="controller" value="$(arg controller)"/>
+    <param name="topic_degrees" value="$(arg degrees)"/>
+  </node>
 </launch>

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from sloshlab.cli._common import add_tool_argument
+from sloshlab.execution.params import SERVER_PARAMS
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -27,8 +28,23 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         ("ee-server", "end-effector trajectory server"),
         ("fjt-server", "FollowJointTrajectory server"),
     ):
-        s = ops.add_parser(name, help=what, description=f"Run the {what} until Ctrl-C.")
-        s.add_argument("--robot", default="smartsix", choices=["smartsix", "racer5"])
+        node = name.replace("-", "_").replace("server", "action_server")
+        s = ops.add_parser(
+            name,
+            help=what,
+            description=f"Run the {what} until Ctrl-C.",
+            epilog=f"ROS parameters (node {node}; the flags override them): "
+            + ", ".join(x.name for x in SERVER_PARAMS)
+            + ". ROS 1: the node's ~parameters (rosparam load of ros/sloshlab_ros/config/"
+            "<robot>.yaml, or _name:=value); dds: --ros-args --params-file FILE "
+            "-p name:=value. Names are relative to the node's namespace (__ns:=/cell1 or "
+            "--ros-args -r __ns:=/cell1).",
+        )
+        s.add_argument(
+            "--robot",
+            choices=["smartsix", "racer5"],
+            help="default: the parameter 'robot', else smartsix",
+        )
         s.add_argument(
             "--transport",
             choices=["ros1", "dds"],
@@ -38,13 +54,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         )
         s.add_argument(
             "--ns",
-            help="action namespace (default /execute_ee_trajectory or "
-            "/pos_joint_traj_controller/follow_joint_trajectory)",
+            help="action name, relative to the node's namespace (default "
+            "execute_ee_trajectory or pos_joint_traj_controller/follow_joint_trajectory)",
         )
         s.add_argument(
             "--controller",
             metavar="NAME",
-            help="stream std_msgs/Float64MultiArray to /NAME/commands and read /joint_states "
+            help="stream std_msgs/Float64MultiArray to NAME/commands and read joint_states "
             "instead of the driver topics",
         )
         s.add_argument("--command-topic")
@@ -54,26 +70,35 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
             "--degrees",
             dest="degrees",
             action="store_true",
+            default=None,
             help="driver topics carry degrees (--degrees: deprecated spelling)",
         )
-        s.add_argument("--overrun", choices=["stop", "warn"], default="stop")
+        s.add_argument(
+            "--overrun", choices=["stop", "warn"], help="default stop (a safe stop)"
+        )
         s.add_argument(
             "--max-lateness-ms",
             "--max-lateness",
             dest="max_lateness",
             type=float,
-            default=10.0,
             metavar="MS",
+            help="default 10",
         )
         s.add_argument(
             "--watchdog-ms",
             "--watchdog",
             dest="watchdog",
             type=float,
-            default=100.0,
             metavar="MS",
             help="abort a goal when the newest joint state is older than this [ms] "
             "(default 100; 0 = off)",
+        )
+        s.add_argument(
+            "--feedback-rate-hz",
+            dest="feedback_rate",
+            type=float,
+            metavar="HZ",
+            help="action feedback rate [Hz] (default 50)",
         )
         s.add_argument(
             "--stop-after",
@@ -127,8 +152,16 @@ def _run(args: argparse.Namespace) -> int:
         ra = da.ros1_compatible_api()
     role = args.action_command
     if role.endswith("server"):
+        from sloshlab.execution.params import apply_params
         from sloshlab.execution.streamer import StreamConfig
 
+        apply_params(
+            args,
+            SERVER_PARAMS,
+            node_name=role.replace("-", "_").replace("server", "action_server"),
+            backend=args.transport,
+            anonymous=True,
+        )
         cfg = StreamConfig(
             overrun=args.overrun,
             max_lateness=args.max_lateness * 1e-3,
@@ -140,6 +173,7 @@ def _run(args: argparse.Namespace) -> int:
             state_topic=args.state_topic,
             degrees=args.degrees,
             stream_config=cfg,
+            feedback_rate=args.feedback_rate,
         )
         if role == "ee-server":
             from sloshlab.cli._common import tool_from_args

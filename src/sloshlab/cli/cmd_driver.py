@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 
 from sloshlab.cli._common import add_start_argument
+from sloshlab.errors import ConfigError
+from sloshlab.execution.params import DRIVER_PARAMS
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -24,7 +26,11 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
             "__ns:=/cell1 -r from:=to (ROS 2)."
         ),
     )
-    p.add_argument("--robot", default="smartsix", choices=["smartsix", "racer5"])
+    p.add_argument(
+        "--robot",
+        choices=["smartsix", "racer5"],
+        help="default: the parameter 'robot', else smartsix",
+    )
     p.add_argument(
         "--backend",
         choices=["ros1", "dds"],
@@ -45,6 +51,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "--degrees",
         dest="degrees",
         action="store_true",
+        default=None,
         help="topics carry degrees (the old driver; --degrees: deprecated spelling)",
     )
     p.add_argument(
@@ -52,9 +59,14 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "--deadline",
         dest="deadline",
         type=float,
-        default=50.0,
         metavar="MS",
         help="longest gap between commands while moving [ms] (default 50; the RTAI driver: 2)",
+    )
+    p.add_argument(
+        "--rate-hz",
+        type=float,
+        metavar="HZ",
+        help="state publishing and control rate [Hz] (default 500, the C4G's)",
     )
     p.add_argument(
         "--command-topic",
@@ -64,7 +76,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "--state-topic",
         help="default comau_smart_six/joint_states (or joint_states), relative",
     )
-    p.add_argument("--alarm-topic", default="comau_smart_six/alarms")
+    p.add_argument("--alarm-topic", help="default comau_smart_six/alarms, relative")
     p.add_argument(
         "--stop-after",
         "--duration",
@@ -94,6 +106,12 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         metavar="S",
         help="after S s of commands the driver stops publishing joint states",
     )
+    p.epilog = (
+        "ROS parameters (node comau_smart_six_driver; the flags override them): "
+        + ", ".join(x.name for x in DRIVER_PARAMS)
+        + ". ROS 1: the node's ~parameters (rosparam load of ros/sloshlab_ros/config/"
+        "<robot>.yaml, or _name:=value); dds: --ros-args --params-file FILE -p name:=value."
+    )
     p.set_defaults(func=_run)
 
 
@@ -102,7 +120,15 @@ def _run(args: argparse.Namespace) -> int:
     from sloshlab.cli._common import parse_configuration
     from sloshlab.execution.driver import DriverConfig
     from sloshlab.execution.driver_node import run_driver_node
+    from sloshlab.execution.params import apply_params
     from sloshlab.robots import get_robot
+
+    apply_params(
+        args, DRIVER_PARAMS, node_name="comau_smart_six_driver", backend=args.backend
+    )
+    if not args.rate_hz > 0:
+        msg = f"rate_hz must be > 0 Hz, got {args.rate_hz}"
+        raise ConfigError(msg)
 
     q0 = (
         None
@@ -121,7 +147,9 @@ def _run(args: argparse.Namespace) -> int:
         alarm_topic=args.alarm_topic,
         degrees=args.degrees,
         config=DriverConfig(
+            dt=1.0 / args.rate_hz,
             deadline=args.deadline * 1e-3,
+            acceleration=args.acceleration_limits,
             freeze_after=args.inject_freeze_after,
             lag=args.inject_lag,
             die_after=args.inject_die_after,

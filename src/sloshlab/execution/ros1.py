@@ -33,6 +33,7 @@ __all__ = [
     "MasterMonitor",
     "check_master",
     "init_node",
+    "private_params",
     "resolve_name",
     "master_uri",
 ]
@@ -108,6 +109,22 @@ def resolve_name(name: str) -> str:
     ``__ns:=/cell1`` is ``/cell1/joint_states``.
     """
     return str(import_rospy().resolve_name(name))
+
+
+def private_params() -> dict[str, Any]:
+    """Return this node's private parameters (``~name``) from the parameter server.
+
+    Call after :func:`init_node`. Nested namespaces come back as nested dicts.
+    """
+    rospy = import_rospy()
+    name = str(rospy.get_name())
+    if not rospy.has_param(name):
+        return {}
+    value = rospy.get_param(name)
+    if not isinstance(value, dict):
+        msg = f"parameter {name} is a {type(value).__name__}, not the node's namespace"
+        raise RosError(msg)
+    return dict(value)
 
 
 def open_master_monitor(node_name: str = "sloshlab_stream") -> MasterMonitor:
