@@ -330,6 +330,9 @@ class BesselSloshing:
         Phase of mode 2 [rad].
     frequencies : tuple of float or None
         ``(f1, f2)`` [Hz]; default :meth:`Container.frequencies`.
+    planar : bool
+        Replace both mode shapes by the plane ``r/R`` (same wall motion, same eta): the
+        free surface of the first generator, for a cross-check.
     """
 
     amplitude1: float = 0.018
@@ -341,10 +344,13 @@ class BesselSloshing:
     theta0: tuple[float, float] = (0.6, 1.4)
     phase2: float = 0.7
     frequencies: tuple[float, float] | None = None
+    planar: bool = False
 
     def max_height(self) -> float:
         """Bound on ``|eta|`` anywhere on the surface [m] (|J1(xi12 r)/J1(xi12)| <= 1.69)."""
-        return abs(self.amplitude1) + 1.69 * abs(self.amplitude2)
+        return abs(self.amplitude1) + (1.0 if self.planar else 1.69) * abs(
+            self.amplitude2
+        )
 
     def coefficients(
         self, t: npt.ArrayLike, container: Container
@@ -391,6 +397,8 @@ class BesselSloshing:
                 g = np.where(r > 0, _j1(xi * r / R) / (r / R), xi / 2) / _j1(
                     np.array(xi)
                 )
+            if self.planar:
+                g = np.ones_like(r)
             out = out + g * (c[2 * i] * xa + c[2 * i + 1] * ya) / R
         return out
 
@@ -463,8 +471,8 @@ class MarkerCard:
 
     dictionary: str = "DICT_4X4_50"
     marker_id: int = 7
-    size: float = 0.032
-    center: tuple[float, float, float] = (0.0, -0.085, 0.024)
+    size: float = 0.039
+    center: tuple[float, float, float] = (0.0, -0.085, 0.026)
     tilt: float = 0.26
 
     def marker2world(self) -> NDArray[np.float64]:
@@ -528,61 +536,105 @@ def srgb_encode(linear: npt.ArrayLike) -> NDArray[np.float64]:
 
 
 @njit(cache=True, fastmath=True)
-def _band_lengths(
-    p0: NDArray[np.float32],
-    p1: NDArray[np.float32],
-    coef: NDArray[np.float64],
+def _gap(
+    x: float,
+    y: float,
+    z: float,
+    c: NDArray[np.float64],
     table: NDArray[np.float64],
     radius: float,
     h0: float,
-    n_steps: int,
+) -> float:  # pragma: no cover - compiled
+    # z minus the surface height at (x, y); c = (C1, S1, C2, S2) / R
+    n_tab = table.shape[1] - 1
+    q = math.sqrt(x * x + y * y) / radius * n_tab
+    i0 = min(int(q), n_tab - 1)
+    w = min(q - i0, 1.0)
+    g1 = table[0, i0] + w * (table[0, i0 + 1] - table[0, i0])
+    g2 = table[1, i0] + w * (table[1, i0 + 1] - table[1, i0])
+    return float(z - h0 - g1 * (c[0] * x + c[1] * y) - g2 * (c[2] * x + c[3] * y))
+
+
+@njit(cache=True, fastmath=True)
+def _band_radiance(
+    p0: NDArray[np.float32],
+    p1: NDArray[np.float32],
+    k: NDArray[np.float32],
+    f: NDArray[np.float32],
+    coef: NDArray[np.float64],
+    alpha: NDArray[np.float64],
+    table: NDArray[np.float64],
+    radius: float,
+    h0: float,
+    step: float,
     out: NDArray[np.float32],
 ) -> None:  # pragma: no cover - compiled
-    # per ray, the length of p0->p1 below z = h0 + sum_i g_i(r/R) (C_i x + S_i y)/R, with
-    # g_i(rho) = J1(xi_i rho) / (rho J1(xi_i)) tabulated on [0, 1]; crossings linear
-    # between n_steps + 1 samples
-    n_tab = table.shape[1] - 1
-    c1, s1, c2, s2 = (
-        coef[0] / radius,
-        coef[1] / radius,
-        coef[2] / radius,
-        coef[3] / radius,
-    )
-    for k in range(p0.shape[0]):
-        ax, ay, az = p0[k, 0], p0[k, 1], p0[k, 2]
-        dx, dy, dz = p1[k, 0] - ax, p1[k, 1] - ay, p1[k, 2] - az
+    # Per ray and sub-frame j: L_j = length of p0->p1 below the surface
+    # z = h0 + sum_i g_i(r/R) (C_ij x + S_ij y)/R, g_i(rho) = J1(xi_i rho)/(rho J1(xi_i))
+    # tabulated on [0, 1]. The ray is sampled at most `step` apart; each sign change is
+    # refined by 4 regula-falsi steps. out = f + k mean_j exp(-alpha L_j).
+    n_sub = coef.shape[0]
+    c = np.empty(4)
+    for r in range(p0.shape[0]):
+        ax, ay, az = p0[r, 0], p0[r, 1], p0[r, 2]
+        dx, dy, dz = p1[r, 0] - ax, p1[r, 1] - ay, p1[r, 2] - az
         seg = math.sqrt(dx * dx + dy * dy + dz * dz)
+        t0 = 0.0
+        t1 = 0.0
+        t2 = 0.0
         if seg <= 0.0:
-            out[k] = 0.0
+            out[r, 0] = f[r, 0] + k[r, 0]
+            out[r, 1] = f[r, 1] + k[r, 1]
+            out[r, 2] = f[r, 2] + k[r, 2]
             continue
-        total = 0.0
-        g_prev = 0.0
-        for j in range(n_steps + 1):
-            f = j / n_steps
-            x, y, z = ax + f * dx, ay + f * dy, az + f * dz
-            rho = math.sqrt(x * x + y * y) / radius
-            q = rho * n_tab
-            i0 = int(q)
-            if i0 >= n_tab:
-                i0 = n_tab - 1
-            w = q - i0
-            if w > 1.0:
-                w = 1.0
-            g1 = table[0, i0] + w * (table[0, i0 + 1] - table[0, i0])
-            g2 = table[1, i0] + w * (table[1, i0 + 1] - table[1, i0])
-            g = z - h0 - g1 * (c1 * x + s1 * y) - g2 * (c2 * x + s2 * y)
-            if j > 0:
-                if g_prev <= 0.0 and g <= 0.0:
-                    total += 1.0
-                elif g_prev <= 0.0 or g <= 0.0:
-                    below = g_prev if g_prev <= 0.0 else g
-                    total += below / (below - (g if g_prev <= 0.0 else g_prev))
-            g_prev = g
-        out[k] = total / n_steps * seg
+        n_steps = max(2, int(seg / step) + 1)
+        for jj in range(n_sub):
+            for i in range(4):
+                c[i] = coef[jj, i] / radius
+            total = 0.0
+            g_prev = 0.0
+            f_prev = 0.0
+            for j in range(n_steps + 1):
+                fr = j / n_steps
+                g = _gap(ax + fr * dx, ay + fr * dy, az + fr * dz, c, table, radius, h0)
+                if j > 0:
+                    if g_prev <= 0.0 and g <= 0.0:
+                        total += fr - f_prev
+                    elif g_prev <= 0.0 or g <= 0.0:
+                        # bracket [fa, fb] with ga <= 0 < gb or ga > 0 >= gb
+                        fa, ga, fb, gb = f_prev, g_prev, fr, g
+                        for _ in range(4):
+                            fm = fa + (fb - fa) * ga / (ga - gb)
+                            gm = _gap(
+                                ax + fm * dx,
+                                ay + fm * dy,
+                                az + fm * dz,
+                                c,
+                                table,
+                                radius,
+                                h0,
+                            )
+                            if (gm <= 0.0) == (ga <= 0.0):
+                                fa, ga = fm, gm
+                            else:
+                                fb, gb = fm, gm
+                        fx = fa + (fb - fa) * ga / (ga - gb)
+                        total += (fx - f_prev) if g_prev <= 0.0 else (fr - fx)
+                g_prev = g
+                f_prev = fr
+            length = total * seg
+            t0 += math.exp(-alpha[0] * length)
+            t1 += math.exp(-alpha[1] * length)
+            t2 += math.exp(-alpha[2] * length)
+        out[r, 0] = f[r, 0] + k[r, 0] * t0 / n_sub
+        out[r, 1] = f[r, 1] + k[r, 1] * t1 / n_sub
+        out[r, 2] = f[r, 2] + k[r, 2] * t2 / n_sub
 
 
-def _mode_table(n: int = 2048) -> NDArray[np.float64]:
+def _mode_table(n: int = 2048, *, planar: bool = False) -> NDArray[np.float64]:
     rho = np.linspace(0.0, 1.0, n + 1)
+    if planar:
+        return np.ones((2, n + 1))
     tab = np.empty((2, n + 1))
     for i, xi in enumerate((XI_11, XI_12)):
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -857,28 +909,26 @@ def _render_linear(
     container: Container,
     dye: Dye,
     table: NDArray[np.float64],
-    n_steps: int,
+    step: float,
 ) -> NDArray[np.float32]:
     """Linear radiance (H, W, 3) averaged over the sub-frame coefficients (k, 4)."""
     img = view.static.copy()
     if view.pix.size == 0:
         return img
-    alpha = np.asarray(dye.absorption, dtype=np.float32)
-    acc = np.zeros((view.p0.shape[0], 3), dtype=np.float32)
-    length = np.empty(view.p0.shape[0], dtype=np.float32)
-    for c in coef:
-        _band_lengths(
-            view.p0,
-            view.p1,
-            np.ascontiguousarray(c, dtype=np.float64),
-            table,
-            container.radius,
-            container.fill_height,
-            n_steps,
-            length,
-        )
-        acc += np.exp(-length[:, None] * alpha[None, :])
-    rad = view.k * (acc / coef.shape[0]) + view.f
+    rad = np.empty((view.p0.shape[0], 3), dtype=np.float32)
+    _band_radiance(
+        view.p0,
+        view.p1,
+        view.k,
+        view.f,
+        np.ascontiguousarray(coef, dtype=np.float64),
+        np.asarray(dye.absorption, dtype=np.float64),
+        table,
+        container.radius,
+        container.fill_height,
+        step,
+        rad,
+    )
     img.reshape(-1, 3)[view.pix] = rad.reshape(-1, view.ss2, 3).mean(axis=1)
     return img
 
@@ -963,8 +1013,8 @@ def render_experiment(
     marker: MarkerCard | None = None,
     offset: float = 0.1517,
     bitrate: float | None = None,
-    supersampling: int = 2,
-    surface_steps: int = 12,
+    supersampling: int | None = None,
+    surface_step: float = 0.008,
     seed: int = 0,
 ) -> Experiment2:
     """Render a two-camera experiment folder that ``sloshlab measure`` reads.
@@ -992,10 +1042,12 @@ def render_experiment(
         Start delay of the right camera, ``t_left - t_right`` [s].
     bitrate : float, optional
         H.264 bitrate [bit/s]; default 50 Mbit/s at 1080p scaled by the pixel count.
-    supersampling : int
-        Rays per pixel side.
-    surface_steps : int
-        Samples per ray across the band where the surface can be.
+    supersampling : int, optional
+        Rays per pixel side over the container and the marker (default 2 up to
+        1280 px wide, 1 above).
+    surface_step : float
+        Largest distance between the samples of a ray against the surface [m]; each
+        crossing is then refined by regula falsi.
     seed : int
         Noise seed.
 
@@ -1020,10 +1072,12 @@ def render_experiment(
     if W < 64 or H < 36:
         msg = f"resolution must be at least 64x36 px, got {W}x{H}"
         raise ConfigError(msg)
-    if not duration > 0 or supersampling < 1 or surface_steps < 2:
+    if supersampling is None:
+        supersampling = 2 if W <= 1280 else 1
+    if not (duration > 0 and supersampling >= 1 and 0 < surface_step <= 0.02):
         msg = (
-            f"duration must be > 0, supersampling >= 1 and surface_steps >= 2, got "
-            f"{duration}, {supersampling}, {surface_steps}"
+            f"duration must be > 0, supersampling >= 1 and surface_step in (0, 0.02] m, "
+            f"got {duration}, {supersampling}, {surface_step}"
         )
         raise ConfigError(msg)
     lens = (lens or Lens()).scaled(W, H)
@@ -1063,7 +1117,7 @@ def render_experiment(
         container.fill_height - amax - 1e-3,
         container.fill_height + amax + 1e-3,
     )
-    table = _mode_table()
+    table = _mode_table(planar=sloshing.planar)
     n = int(math.floor(duration * fps))
     period = 1.0 / float(fps)
     t_left = np.arange(n, dtype=np.float64) * period
@@ -1085,7 +1139,7 @@ def render_experiment(
             for k in range(n):
                 tm = t_left[k] + shift
                 coef = sloshing.coefficients(tm + exposure * sub, container)
-                lin = _render_linear(view, coef, container, dye, table, surface_steps)
+                lin = _render_linear(view, coef, container, dye, table, surface_step)
                 r = min(max(tm / duration, 0.0), 1.0)
                 gain = 1.0 + r * (lighting.ramp_gain - 1.0)
                 temp = lighting.temperature + r * (
