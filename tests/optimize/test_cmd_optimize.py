@@ -178,3 +178,99 @@ def test_single_container_on_an_ee_path_keeps_the_path(tmp_path: Path) -> None:
     np.testing.assert_allclose(
         abs(ee.pose[-1, 3:] @ pose[-1, 3:]), 1.0, rtol=0, atol=1e-9
     )
+
+
+FAMILY = ["theta=45", "d=0.1", "ty=0.2", "duration=1.0", "idle=0.2"]
+CHEAP = [
+    "--radius-m",
+    "0.049",
+    "--fill-height-m",
+    "0.08",
+    "--eta-lim-mm",
+    "10",
+    "--model",
+    "L2",
+    "--check-model",
+    "none",
+    "--shape",
+    "trapezoidal",
+    "--settle-s",
+    "0.6",
+]
+
+
+def test_a_family_gives_the_optimum_of_its_ee_file(tmp_path: Path) -> None:
+    """``--family NAME k=v`` == ``sloshlab trajectory NAME`` to a file, then optimise."""
+    ee = tmp_path / "trd.csv"
+    assert (
+        main(
+            [
+                "trajectory",
+                "translrotdec",
+                "--theta",
+                "45",
+                "--d",
+                "0.1",
+                "--ty",
+                "0.2",
+                "--duration",
+                "1.0",
+                "--idle",
+                "0.2",
+                "-o",
+                str(ee),
+            ]
+        )
+        == 0
+    )
+    from_file, from_family = tmp_path / "file", tmp_path / "family"
+    q0 = ["--q0", "translrotdec"]  # the family's own start configuration
+    assert main(["optimize", str(ee), *q0, *CHEAP, "-o", str(from_file)]) == 0
+    fam = ["--family", "translrotdec", *FAMILY]
+    assert main(["optimize", *fam, *CHEAP, "-o", str(from_family)]) == 0
+    a = json.loads((from_file / "summary.json").read_text())
+    b = json.loads((from_family / "summary.json").read_text())
+    assert b["duration_s"] == pytest.approx(a["duration_s"], abs=1e-9)
+    assert b["containers"][0]["peak_pred_mm"] == pytest.approx(
+        a["containers"][0]["peak_pred_mm"], rel=1e-6
+    )
+    ja, jb = (
+        read_joint_csv(from_file / "joints.csv"),
+        read_joint_csv(from_family / "joints.csv"),
+    )
+    np.testing.assert_allclose(jb.q, ja.q, rtol=0, atol=1e-8)
+    # the family's start configuration is the robot's 'translrotdec' one
+    robot = get_robot("smartsix")
+    np.testing.assert_allclose(
+        jb.q[0], robot.start_configurations["translrotdec"], rtol=0, atol=1e-9
+    )
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--family", "rotdek", "theta=90", "d=0.1"], "did you mean 'rotdec'"),
+        (["--family", "rotdec", "theta=90"], "d: missing required parameter [m]"),
+        (["--family", "rotdec", "theta=90", "d"], "expected KEY=VALUE, got 'd'"),
+        (["--family", "rotdec", "theta=90", "d=0.1", "d=0.2"], "d given twice"),
+        (["--family", "rotdec", "theta=90", "d=0.1", "speed=2"], "speed"),
+        (["--family", "rotdec", "theta=90", "d=49000"], "another unit"),
+        (["--family", "rotdec", "theta=90", "d=0.1", "--joints"], "--joints"),
+        (["ee.csv", "--family", "rotdec", "theta=90", "d=0.1"], "one of the two"),
+        (["--family", "rotdec", "theta=90", "d=0.1", "--workers", "2"], "--sweep"),
+        (
+            ["--family", "rotdec", "theta=90", "d=0.1", "--sweep", "--workers", "0"],
+            "--workers must be >= 1",
+        ),
+    ],
+)
+def test_family_and_executor_errors_exit_1(
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    args: list[str],
+    message: str,
+) -> None:
+    assert main(["optimize", *args, "-o", str(tmp_path / "o")]) == 1
+    err = capsys.readouterr().err
+    assert message in err
+    assert not (tmp_path / "o").exists()

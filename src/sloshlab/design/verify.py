@@ -26,7 +26,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from sloshlab.design.optimize import DesignResult
 from sloshlab.errors import ConfigError
@@ -66,16 +65,6 @@ def filmed_container(result: DesignResult) -> int:
     return int(np.argmin(result.eta_lim - peaks))
 
 
-def _relative(T: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Poses relative to the first one, as (n, 7) ``x, y, z, qx, qy, qz, qw``."""
-    from sloshlab.frames import invert_transforms, quat_from_matrix
-
-    rel = invert_transforms(T[0]) @ T
-    quat = quat_from_matrix(rel[:, :3, :3])
-    quat = np.where(quat[:, 3:4] < 0, -quat, quat)
-    return np.asarray(np.column_stack([rel[:, :3, 3], quat]), dtype=np.float64)
-
-
 def write_verification_campaign(
     out: str | Path,
     result: DesignResult,
@@ -113,6 +102,7 @@ def write_verification_campaign(
         ``container`` out of range.
     """
     from sloshlab._optional import require
+    from sloshlab.design.report import _relative_pose
     from sloshlab.trajectory.io import write_ee_csv
 
     n_c = len(tray.containers)
@@ -127,7 +117,10 @@ def write_verification_campaign(
     shift[:3, 3] = tc.position
     ee = d / f"ee_{tc.name}.csv"
     t = result.t - result.t[0]
-    write_ee_csv(ee, t, _relative(result.tcp2world @ shift), layout="headed")
+    # the lab's relative convention (positions in base axes from the start, rotations
+    # in the start frame), the one ee.csv and the campaign's path solver use
+    rel = _relative_pose(result.tcp2world @ shift)
+    write_ee_csv(ee, t, rel, layout="headed")
     opts = result.options
     offset = [float(a + b) for a, b in zip(tray.tool_offset, tc.position, strict=True)]
     models = [opts.model, *(m for m in opts.check_models if m != opts.model)]
