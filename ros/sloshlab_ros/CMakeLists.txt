@@ -2,9 +2,10 @@ cmake_minimum_required(VERSION 3.0.2)
 project(sloshlab_ros)
 
 # The nodes are thin wrappers of the Python package 'sloshlab' (pip install "sloshlab[ros]").
-# sloshlab generates its two message packages (control_msgs where the workspace lacks it, and
-# sloshlab_msgs/ExecuteEETrajectory) with genpy at first use from the definitions it ships,
-# so nothing is generated here; this package installs the node scripts and launch files.
+# The EE action is ../sloshlab_interfaces (built by catkin and by ament from one .action
+# file); where the workspace lacks it (or control_msgs), sloshlab generates the ROS 1 classes
+# with genpy at first use from the same definition, which it ships. This package installs
+# the node scripts, launch files and the per-robot parameter files (config/<robot>.yaml).
 find_package(catkin REQUIRED)
 
 catkin_package()

@@ -20,5 +20,6 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>control_msgs</exec_depend>
+  <exec_depend>sloshlab_interfaces</exec_depend>
   <exec_depend>roslaunch</exec_depend>
 </package>

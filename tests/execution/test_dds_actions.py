@@ -71,7 +71,7 @@ def _reference_store(store):
         ),
         (
             da.EE_ACTION_TYPE,
-            ("ros", "sloshlab_msgs", "action", "ExecuteEETrajectory.action"),
+            ("ros", "sloshlab_interfaces", "action", "ExecuteEETrajectory.action"),
         ),
     ):
         text = (
@@ -380,7 +380,11 @@ def _cases(ts):
         goal_id=_uuid(ts, GOAL_ID),
         goal=P[f"{E}_Goal"](
             robot="smartsix",
-            time_from_start=_f64([0.0, 0.02]),
+            # builtin_interfaces/Duration[] (sec int32, nanosec uint32), not float64[]
+            time_from_start=[
+                _time(ts, 0, 0, "Duration"),
+                _time(ts, 0, 20_000_000, "Duration"),
+            ],
             poses=[
                 P["geometry_msgs/msg/Pose"](
                     position=P["geometry_msgs/msg/Point"](x=p[0], y=p[1], z=p[2]),

@@ -11,11 +11,7 @@ ROS = REPO / "ros"
 
 
 def test_package_manifests():
-    expected = {
-        "sloshlab_ros": "catkin",
-        "sloshlab_ros2": "ament_python",
-        "sloshlab_interfaces": "ament_cmake",
-    }
+    expected = {"sloshlab_ros": "catkin", "sloshlab_ros2": "ament_python"}
     for name, build in expected.items():
         root = ET.parse(ROS / name / "package.xml").getroot()
         assert root.get("format") == "3"
@@ -26,6 +22,31 @@ def test_package_manifests():
         else:
             assert root.find("export/build_type").text == build
             assert (ROS / name / "CATKIN_IGNORE").exists()
+
+
+def test_interfaces_package_builds_with_catkin_and_ament():
+    """One package for both: catkin_pkg evaluates its $ROS_VERSION conditions."""
+    from catkin_pkg.package import parse_package
+
+    d = ROS / "sloshlab_interfaces"
+    assert not (d / "CATKIN_IGNORE").exists() and not (d / "COLCON_IGNORE").exists()
+    want = {
+        "1": ("catkin", {"catkin"}, {"message_runtime"}),
+        "2": ("ament_cmake", {"ament_cmake", "rosidl_default_generators"}, set()),
+    }
+    for version, (build_type, tools, runtime) in want.items():
+        pkg = parse_package(str(d))
+        pkg.evaluate_conditions({"ROS_VERSION": version})
+        assert pkg.get_build_type() == build_type
+        assert {x.name for x in pkg.buildtool_depends if x.evaluated_condition} == tools
+        execs = {x.name for x in pkg.exec_depends if x.evaluated_condition}
+        assert runtime <= execs and "geometry_msgs" in execs
+    cmake = (d / "CMakeLists.txt").read_text()
+    assert "rosidl_generate_interfaces" in cmake and "add_action_files" in cmake
+    # the one action file, and no other interface definitions
+    assert sorted(p.name for p in (d / "action").iterdir()) == [
+        "ExecuteEETrajectory.action"
+    ]
 
 
 def test_ros1_launch_files_are_roslaunch_xml_with_existing_nodes():
@@ -54,7 +75,7 @@ def test_action_definition_is_the_vendored_one():
         / "sloshlab"
         / "data"
         / "ros"
-        / "sloshlab_msgs"
+        / "sloshlab_interfaces"
         / "action"
         / "ExecuteEETrajectory.action"
     )
@@ -64,12 +85,20 @@ def test_action_definition_is_the_vendored_one():
     goal, result, feedback = (
         part.strip().splitlines() for part in vendored.read_text().split("---")
     )
-    msg = vendored.parents[1] / "msg"
+    from sloshlab.execution.ros1_msgs import action_messages, ros1_action_text
+
+    msgs = action_messages(
+        "ExecuteEETrajectory", ros1_action_text(vendored.read_text())
+    )
     for part, name in ((goal, "Goal"), (result, "Result"), (feedback, "Feedback")):
-        fields = [ln for ln in part if ln and not ln.startswith("#")]
+        fields = [
+            ln.replace("builtin_interfaces/Duration", "duration")
+            for ln in part
+            if ln and not ln.startswith("#")
+        ]
         expanded = [
             ln
-            for ln in (msg / f"ExecuteEETrajectory{name}.msg").read_text().splitlines()
+            for ln in msgs[f"ExecuteEETrajectory{name}"].splitlines()
             if ln and not ln.startswith("#")
         ]
         assert fields == expanded

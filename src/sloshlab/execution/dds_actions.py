@@ -274,7 +274,9 @@ def typestore() -> Any:
     register_action(
         ts,
         EE_ACTION_TYPE,
-        _definition("ros", "sloshlab_msgs", "action", "ExecuteEETrajectory.action"),
+        _definition(
+            "ros", "sloshlab_interfaces", "action", "ExecuteEETrajectory.action"
+        ),
     )
     return ts
 
@@ -1105,7 +1107,7 @@ class EETrajectoryDdsServer(_DdsActionServer):
         )
         plan = ee_action.plan_ee_goal(
             self.robot,
-            np.asarray(goal.time_from_start, dtype=np.float64),
+            np.array([_seconds(d) for d in goal.time_from_start], dtype=np.float64),
             poses.reshape(-1, 7),
             q_now,
             tool=self.tool,
@@ -1428,7 +1430,7 @@ def ee_goal(
     return f.make(
         f"{EE_ACTION_TYPE}_Goal",
         robot=robot,
-        time_from_start=[float(x) for x in t],
+        time_from_start=[_duration_msg(float(x)) for x in t],
         poses=[
             f.make(
                 "geometry_msgs/msg/Pose",

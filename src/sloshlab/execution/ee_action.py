@@ -42,7 +42,7 @@ __all__ = [
     "plan_ee_goal",
 ]
 
-# Result codes of sloshlab_msgs/ExecuteEETrajectory.
+# Result codes of sloshlab_interfaces/ExecuteEETrajectory.
 SUCCESSFUL = 0
 INVALID_GOAL = -1
 NOT_NULL_START = -2

@@ -5,7 +5,7 @@ ros2_control does, rather than accepted and aborted):
 
 * :class:`FollowJointTrajectoryServer` -- ``control_msgs/FollowJointTrajectory`` on
   ``<controller>/follow_joint_trajectory`` with the rules of :mod:`.jtc`;
-* :class:`EETrajectoryServer` -- ``sloshlab_msgs/ExecuteEETrajectory`` (thesis §3.2.3)
+* :class:`EETrajectoryServer` -- ``sloshlab_interfaces/ExecuteEETrajectory`` (thesis §3.2.3)
   with the rules of :mod:`.ee_action`.
 
 Both stream through :class:`~sloshlab.execution.streamer.Streamer` (500 Hz, safe stops,
@@ -102,6 +102,11 @@ class _ActiveGoal:
             st.cancel(reason)
         else:
             st.abort(reason)
+
+
+def _sec(d: Any) -> float:
+    """Seconds of a ROS 1 duration (or of a plain number)."""
+    return float(d.to_sec()) if hasattr(d, "to_sec") else float(d)
 
 
 class _ExecServer(abc.ABC):
@@ -371,7 +376,7 @@ class FollowJointTrajectoryServer(_ExecServer):
 
 
 class EETrajectoryServer(_ExecServer):
-    """sloshlab_msgs/ExecuteEETrajectory: the thesis' end-effector action (§3.2.3)."""
+    """sloshlab_interfaces/ExecuteEETrajectory: the thesis' end-effector action (§3.2.3)."""
 
     goal_codes = EE_CODES
     invalid_code = ee_action.INVALID_GOAL
@@ -384,9 +389,9 @@ class EETrajectoryServer(_ExecServer):
         tool: NDArray[np.float64] | None = None,
         **kw: Any,
     ) -> None:
-        from sloshlab.execution.ros1_msgs import sloshlab_msgs
+        from sloshlab.execution.ros1_msgs import sloshlab_interfaces
 
-        self.sm = sloshlab_msgs()
+        self.sm = sloshlab_interfaces()
         self.action_cls = self.sm.ExecuteEETrajectoryAction
         self.tool = tool
         super().__init__(ns, robot_name, **kw)
@@ -413,7 +418,8 @@ class EETrajectoryServer(_ExecServer):
         )
         plan = ee_action.plan_ee_goal(
             self.robot,
-            np.asarray(goal.time_from_start, dtype=np.float64),
+            # duration[] (sloshlab_interfaces); plain seconds from an old client too
+            np.array([_sec(d) for d in goal.time_from_start], dtype=np.float64),
             poses.reshape(-1, 7),
             q_now,
             tool=self.tool,
@@ -593,16 +599,16 @@ def send_ee_goal(
     cancel_after: float | None = None,
 ) -> ActionOutcome:
     """Send an EE trajectory goal (relative poses (n, 7) [m, xyzw]) and wait for the result."""
-    from sloshlab.execution.ros1_msgs import import_rospy, sloshlab_msgs
+    from sloshlab.execution.ros1_msgs import import_rospy, sloshlab_interfaces
 
-    import_rospy()
+    rospy = import_rospy()
     from geometry_msgs.msg import Point, Pose, Quaternion
 
-    sm = sloshlab_msgs()
+    sm = sloshlab_interfaces()
     arr = np.asarray(poses, dtype=np.float64)
     goal = sm.ExecuteEETrajectoryGoal(
         robot=robot,
-        time_from_start=[float(x) for x in t],
+        time_from_start=[rospy.Duration.from_sec(float(x)) for x in t],
         poses=[
             Pose(
                 position=Point(*map(float, p[:3])),

@@ -507,7 +507,10 @@ class EETrajectoryServer(_Ros2ExecServer):
         )
         plan = ee_action.plan_ee_goal(
             self.robot,
-            np.asarray(goal.time_from_start),
+            np.array(  # builtin_interfaces/Duration[]
+                [float(d.sec + 1e-9 * d.nanosec) for d in goal.time_from_start],
+                dtype=np.float64,
+            ),
             poses.reshape(-1, 7),
             q_now,
             tool=self.tool,
