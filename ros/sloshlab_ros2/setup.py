@@ -25,6 +25,8 @@ setup(
             "fjt_action_server = sloshlab_ros2.nodes:fjt_action_server",
             "ee_action_server = sloshlab_ros2.nodes:ee_action_server",
             "joint_csv_player = sloshlab_ros2.nodes:joint_csv_player",
+            "driver = sloshlab_ros2.nodes:driver",
+            "driver_side = sloshlab_ros2.nodes:driver_side",
         ],
     },
 )

@@ -93,3 +93,21 @@ def test_fjt_server_rejects_wrong_joints_and_executes(ros2_node, robot, q_start)
     server.close()
     echo.close()
     state_pub.close()
+
+
+def test_components_take_parameters_by_name_and_refuse_unknown_ones(ros2_node):
+    from rclpy.parameter import Parameter
+
+    from sloshlab.errors import ConfigError
+    from sloshlab.execution import ros2
+
+    c = ros2.node_classes()
+    with pytest.raises(ConfigError, match="did you mean 'overrun'"):
+        c.FollowJointTrajectoryNode(
+            parameter_overrides=[Parameter("overun", value="warn")]
+        )
+    n = c.FollowJointTrajectoryNode(
+        namespace="/cell9", parameter_overrides=[Parameter("overrun", value="warn")]
+    )
+    assert n.params["overrun"] == "warn" and n.get_namespace() == "/cell9"
+    n.destroy_node()

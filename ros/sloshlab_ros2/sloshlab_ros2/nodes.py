@@ -1,71 +1,51 @@
 """Console entry points of the ROS 2 nodes (``ros2 run sloshlab_ros2 <node>``).
 
-Each parses its arguments (ROS arguments after ``--ros-args`` are left to rclpy) and runs
-a class of :mod:`sloshlab.execution.ros2` until Ctrl-C.
+The servers and the driver are the rclpy components of
+:func:`sloshlab.execution.ros2.node_classes`: their options are ROS parameters
+(``--ros-args --params-file config/smartsix.yaml -p overrun:=warn``, or a launch file's
+``parameters=[...]``), their names relative (``-r __ns:=/cell1``, ``-r from:=to``).
+``driver_side`` runs the driver and both servers in one process on one executor.
 """
 
 from __future__ import annotations
 
-import argparse
 import sys
-import time
 
 
-def _args(prog: str, extra: callable | None = None) -> argparse.Namespace:  # type: ignore[valid-type]
-    argv = sys.argv[1:]
-    if "--ros-args" in argv:
-        argv = argv[: argv.index("--ros-args")]
-    p = argparse.ArgumentParser(prog=prog)
-    p.add_argument("--robot", default="smartsix", choices=["smartsix", "racer5"])
-    p.add_argument("--controller", help="stream Float64MultiArray to /NAME/commands, read /joint_states")
-    p.add_argument("--command-topic")
-    p.add_argument("--state-topic")
-    p.add_argument("--degrees", action="store_true")
-    p.add_argument("--overrun", choices=["stop", "warn"], default="stop")
-    p.add_argument("--name", help="action name")
-    if extra is not None:
-        extra(p)
-    return p.parse_args(argv)
+def _run(*kinds: str) -> int:
+    import rclpy
 
-
-def _serve(kind: str) -> int:
     from sloshlab.execution import ros2
-    from sloshlab.execution.streamer import StreamConfig
 
-    def extra(p: argparse.ArgumentParser) -> None:
-        if kind == "ee":
-            p.add_argument("--tool", default="0,0,0", help="TCP offset x,y,z [m]")
-
-    a = _args(f"{kind}_action_server", extra)
-    kw = dict(controller=a.controller, command_topic=a.command_topic, state_topic=a.state_topic,
-              degrees=a.degrees, stream_config=StreamConfig(overrun=a.overrun))
-    if kind == "ee":
-        from sloshlab.robots import Tool
-
-        offset = [float(x) for x in a.tool.split(",")]
-        server = ros2.EETrajectoryServer(a.name or "/execute_ee_trajectory", a.robot,
-                                         tool=Tool.from_offset(offset).flange2tcp, **kw)
-    else:
-        server = ros2.FollowJointTrajectoryServer(
-            a.name or "/pos_joint_traj_controller/follow_joint_trajectory", a.robot, **kw)
+    rclpy.init(args=sys.argv)
+    classes = ros2.node_classes()
+    nodes = [getattr(classes, k)() for k in kinds]
     try:
-        while True:
-            time.sleep(0.2)
-    except KeyboardInterrupt:
-        return 0
+        ros2.spin_nodes(nodes)
     finally:
-        server.close()
-        ros2.shutdown()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0
 
 
 def fjt_action_server() -> int:
     """control_msgs/action/FollowJointTrajectory server."""
-    return _serve("fjt")
+    return _run("FollowJointTrajectoryNode")
 
 
 def ee_action_server() -> int:
     """sloshlab_interfaces/action/ExecuteEETrajectory server."""
-    return _serve("ee")
+    return _run("EETrajectoryNode")
+
+
+def driver() -> int:
+    """The simulated C4G driver."""
+    return _run("DriverNode")
+
+
+def driver_side() -> int:
+    """The simulated driver and both action servers in one process (one executor)."""
+    return _run("DriverNode", "FollowJointTrajectoryNode", "EETrajectoryNode")
 
 
 def joint_csv_player() -> int:

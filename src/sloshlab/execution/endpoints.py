@@ -71,7 +71,7 @@ def transport_module(backend: str) -> ModuleType:
 
 
 def open_endpoints(
-    transport: ModuleType,
+    transport: ModuleType | Any,
     *,
     joint_names: Sequence[str],
     command_topic: str | None = None,
@@ -85,7 +85,8 @@ def open_endpoints(
     ----------
     transport : module
         :mod:`sloshlab.execution.ros1`, ``.dds`` or ``.ros2`` (see
-        :func:`transport_module`).
+        :func:`transport_module`), or an object with the same endpoint classes (the
+        rclpy ones bound to a component's node).
     joint_names : sequence of str
         The robot's joint names (the driver's JointState commands carry them).
     command_topic, state_topic : str, optional

@@ -10,14 +10,27 @@ on machines without ROS 2 importing the classes raises
 
 The EE action needs the interface package ``sloshlab_interfaces`` (``ros/sloshlab_interfaces``,
 built with colcon); FollowJointTrajectory uses the distribution's ``control_msgs``.
+
+Components: :func:`node_classes` returns ``rclpy.node.Node`` subclasses --
+``DriverNode`` (the simulated C4G driver), ``FollowJointTrajectoryNode`` and
+``EETrajectoryNode`` -- that take their options as ROS parameters by name (the keys of
+:data:`sloshlab.execution.params.DRIVER_PARAMS` / ``SERVER_PARAMS``, from
+``--ros-args --params-file`` or a launch file's ``parameters=[...]``; unknown keys are
+refused) and can share one executor (:func:`spin_nodes`). The endpoint classes and the
+servers take the ``node`` they live on; without one they use :func:`node`, the one node
+of a script such as ``sloshlab stream --backend ros2``.
+
+None of this runs on the development machine (no rclpy); the module imports without it.
 """
 
 from __future__ import annotations
 
 import abc
+import functools
 import threading
 import time
 from collections.abc import Callable, Sequence
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -37,9 +50,11 @@ __all__ = [
     "JointStatePublisher",
     "JointStateSubscriber",
     "node",
+    "node_classes",
     "rclpy_available",
     "send_fjt_goal",
     "shutdown",
+    "spin_nodes",
 ]
 
 _NODE: Any = None
@@ -61,7 +76,11 @@ def rclpy_available() -> tuple[bool, str]:
 
 
 def node(name: str = "sloshlab") -> Any:
-    """Return this process' rclpy node, spun by a background executor thread."""
+    """Return a script's rclpy node (created once), spun by a background executor thread.
+
+    For command-line scripts (``sloshlab stream --backend ros2``); components are the
+    ``Node`` subclasses of :func:`node_classes`, each its own node.
+    """
     global _NODE, _EXEC_THREAD
     rclpy = require(
         "rclpy", extra="ros", purpose="sloshlab.execution.ros2 (install ROS 2)"
@@ -95,6 +114,29 @@ def shutdown() -> None:
             rclpy.shutdown()
 
 
+def _script_node() -> Any:
+    return node()
+
+
+class _OnNode:
+    """The endpoint classes bound to one node, for :func:`.endpoints.open_endpoints`."""
+
+    def __init__(self, n: Any) -> None:
+        self._n = n
+
+    def JointStatePublisher(self, *a: Any, **kw: Any) -> JointStatePublisher:  # noqa: N802
+        return JointStatePublisher(*a, node=self._n, **kw)
+
+    def JointStateSubscriber(self, *a: Any, **kw: Any) -> JointStateSubscriber:  # noqa: N802
+        return JointStateSubscriber(*a, node=self._n, **kw)
+
+    def CommandArrayPublisher(self, *a: Any, **kw: Any) -> CommandArrayPublisher:  # noqa: N802
+        return CommandArrayPublisher(*a, node=self._n, **kw)
+
+    def CommandArraySubscriber(self, *a: Any, **kw: Any) -> CommandArraySubscriber:  # noqa: N802
+        return CommandArraySubscriber(*a, node=self._n, **kw)
+
+
 def _now_stamp(n: Any) -> Any:
     return n.get_clock().now().to_msg()
 
@@ -112,12 +154,17 @@ class JointStatePublisher:
     """sensor_msgs/msg/JointState publisher; a JointCommandSink (see :mod:`.ros1`)."""
 
     def __init__(
-        self, topic: str, joint_names: Sequence[str], *, degrees: bool = False
+        self,
+        topic: str,
+        joint_names: Sequence[str],
+        *,
+        degrees: bool = False,
+        node: Any = None,
     ) -> None:
         from sensor_msgs.msg import JointState as Msg
 
         self.topic = topic
-        self._node = node()
+        self._node = node if node is not None else _script_node()
         self.joint_names = list(joint_names)
         self.scale = 1.0 / _DEG if degrees else 1.0
         self._pub = self._node.create_publisher(Msg, topic, 10)
@@ -167,6 +214,7 @@ class JointStateSubscriber:
         *,
         callback: Callable[[JointState], None] | None = None,
         degrees: bool = False,
+        node: Any = None,
     ) -> None:
         from sensor_msgs.msg import JointState as Msg
 
@@ -175,7 +223,7 @@ class JointStateSubscriber:
         self.scale = _DEG if degrees else 1.0
         self.count = 0
         self._state = LatestJointState(f"sensor_msgs/msg/JointState on {topic}")
-        self._node = node()
+        self._node = node if node is not None else _script_node()
         self._sub = self._node.create_subscription(Msg, topic, self._on_msg, 10)
 
     def _on_msg(self, m: Any) -> None:
@@ -209,11 +257,11 @@ class JointStateSubscriber:
 class CommandArrayPublisher:
     """std_msgs/msg/Float64MultiArray publisher to ``/<controller>/commands``."""
 
-    def __init__(self, topic: str) -> None:
+    def __init__(self, topic: str, *, node: Any = None) -> None:
         from std_msgs.msg import Float64MultiArray
 
         self.topic = topic
-        self._node = node()
+        self._node = node if node is not None else _script_node()
         self._Msg = Float64MultiArray
         self._pub = self._node.create_publisher(Float64MultiArray, topic, 10)
 
@@ -243,6 +291,7 @@ class CommandArraySubscriber:
         topic: str,
         *,
         callback: Callable[[NDArray[np.float64], float], None] | None = None,
+        node: Any = None,
     ) -> None:
         from std_msgs.msg import Float64MultiArray
 
@@ -250,7 +299,7 @@ class CommandArraySubscriber:
         self.callback = callback
         self.count = 0
         self._latest: tuple[NDArray[np.float64], float] | None = None
-        self._node = node()
+        self._node = node if node is not None else _script_node()
         self._sub = self._node.create_subscription(
             Float64MultiArray, topic, self._on_msg, 10
         )
@@ -287,9 +336,8 @@ class _Ros2ExecServer(abc.ABC):
         degrees: bool,
         stream_config: StreamConfig | None,
         feedback_rate: float = 50.0,
+        node: Any = None,
     ) -> None:
-        import sys
-
         from rclpy.action import ActionServer, CancelResponse, GoalResponse
 
         from sloshlab.execution.endpoints import open_endpoints
@@ -298,8 +346,10 @@ class _Ros2ExecServer(abc.ABC):
         self.robot = get_robot(robot_name)
         self.cfg = stream_config or StreamConfig()
         self.feedback_every = max(1, round(500.0 / feedback_rate))
+        n = node if node is not None else _script_node()
+        self.node = n
         self.sink, self.source, _, self._closers = open_endpoints(
-            sys.modules[__name__],
+            _OnNode(n),
             joint_names=tuple(self.robot.joint_names),
             command_topic=command_topic,
             state_topic=state_topic,
@@ -310,7 +360,7 @@ class _Ros2ExecServer(abc.ABC):
         self._active: Streamer | None = None
         self._prepared: dict[int, Any] = {}
         self.server = ActionServer(
-            node(),
+            n,
             action_type,
             name,
             execute_callback=self._execute,
@@ -575,3 +625,228 @@ def send_fjt_goal(
     res = wait(handle.get_result_async()).result
     client.destroy()
     return True, int(res.error_code), str(res.error_string)
+
+
+# ------------------------------------------------------------------ composable nodes
+def _node_params(n: Any, spec: Sequence[Any]) -> dict[str, Any]:
+    """Read a component's parameters by name; refuse unknown ones (did-you-mean)."""
+    from sloshlab.execution.params import check_params
+
+    given = {
+        name: p.value
+        for name, p in n.get_parameters_by_prefix("").items()
+        if name != "use_sim_time"
+    }
+    where = f"parameters of node {n.get_fully_qualified_name()}"
+    values = check_params(where, given, spec)
+    return {p.name: values.get(p.name, p.default) for p in spec}
+
+
+@functools.cache
+def node_classes() -> SimpleNamespace:
+    """Return the rclpy components: ``DriverNode``, ``FollowJointTrajectoryNode``, ``EETrajectoryNode``.
+
+    Each is an ``rclpy.node.Node`` subclass, constructed as ``Cls(node_name=...,
+    namespace=..., **node_kwargs)`` (``parameter_overrides``, ``cli_args``, ... go to
+    ``Node``). Their options are ROS parameters (declared from the overrides, checked
+    against :data:`sloshlab.execution.params.DRIVER_PARAMS` / ``SERVER_PARAMS`` plus
+    ``tool_offset_m`` for the EE server); topic and action names are relative, so the
+    node's namespace and the remapping rules apply. Several can share one executor
+    (:func:`spin_nodes`); ``destroy_node()`` closes what a node opened.
+
+    Untested here: rclpy cannot be installed on the development machine.
+
+    Raises
+    ------
+    MissingDependencyError
+        Without rclpy.
+    """
+    require("rclpy", extra="ros", purpose="sloshlab.execution.ros2 (install ROS 2)")
+    from rclpy.node import Node
+
+    from sloshlab.execution.params import DRIVER_PARAMS, SERVER_PARAMS, Param
+
+    node_kw = {
+        "allow_undeclared_parameters": True,
+        "automatically_declare_parameters_from_overrides": True,
+    }
+
+    class _ServerNode(Node):  # type: ignore[misc]
+        server_cls: Any = None
+        default_name = ""
+        extra: tuple[Param, ...] = ()
+
+        def __init__(self, node_name: str, **kw: Any) -> None:
+            super().__init__(node_name, **{**node_kw, **kw})
+            p = _node_params(self, (*SERVER_PARAMS, *self.extra))
+            self.params = p
+            cfg = StreamConfig(
+                overrun=p["overrun"],
+                max_lateness=p["max_lateness_ms"] * 1e-3,
+                watchdog_timeout=p["watchdog_ms"] * 1e-3
+                if p["watchdog_ms"] > 0
+                else None,
+            )
+            self.action_name = str(p["action_name"] or self.default_name)
+            self.server = self.make_server(
+                self.action_name,
+                p["robot"],
+                node=self,
+                controller=p["controller"],
+                command_topic=p["command_topic"],
+                state_topic=p["state_topic"],
+                degrees=p["topic_degrees"],
+                stream_config=cfg,
+                feedback_rate=p["feedback_rate_hz"],
+            )
+            self.get_logger().info(
+                f"{type(self).__name__} ready on {self.resolve_topic_name(self.action_name)}"
+            )
+
+        def make_server(self, *a: Any, **kw: Any) -> Any:
+            return self.server_cls(*a, **kw)
+
+        def destroy_node(self) -> None:
+            self.server.close()
+            super().destroy_node()
+
+    class FollowJointTrajectoryNode(_ServerNode):
+        """control_msgs/action/FollowJointTrajectory server as a component."""
+
+        server_cls = FollowJointTrajectoryServer
+        default_name = "pos_joint_traj_controller/follow_joint_trajectory"
+
+        def __init__(self, node_name: str = "fjt_action_server", **kw: Any) -> None:
+            super().__init__(node_name, **kw)
+
+    class EETrajectoryNode(_ServerNode):
+        """sloshlab_interfaces/action/ExecuteEETrajectory server as a component."""
+
+        server_cls = EETrajectoryServer
+        default_name = "execute_ee_trajectory"
+        extra = (Param("tool_offset_m", "tool_offset_m", "floats", [0.0, 0.0, 0.0]),)
+
+        def __init__(self, node_name: str = "ee_action_server", **kw: Any) -> None:
+            super().__init__(node_name, **kw)
+
+        def make_server(self, *a: Any, **kw: Any) -> Any:
+            from sloshlab.robots import Tool
+
+            off = self.params["tool_offset_m"]
+            if len(off) != 3:
+                msg = f"tool_offset_m must be [x, y, z] in m, got {off}"
+                raise RosError(msg)
+            return EETrajectoryServer(*a, tool=Tool.from_offset(off).flange2tcp, **kw)
+
+    class DriverNode(Node):  # type: ignore[misc]
+        """The simulated C4G driver (:class:`.driver.SimulatedDriver`) as a component.
+
+        Commands on ``comau_smart_six/joint_command`` (or ``NAME/commands`` with the
+        ``controller`` parameter), states on ``comau_smart_six/joint_states`` (or
+        ``joint_states``) at ``rate_hz``, alarms in the node's log.
+        """
+
+        def __init__(
+            self, node_name: str = "comau_smart_six_driver", **kw: Any
+        ) -> None:
+            super().__init__(node_name, **{**node_kw, **kw})
+            from sloshlab.execution.core import (
+                DRIVER_COMMAND_TOPIC,
+                DRIVER_STATE_TOPIC,
+                JOINT_STATES_TOPIC,
+                controller_commands_topic,
+            )
+            from sloshlab.execution.driver import DriverConfig, SimulatedDriver
+            from sloshlab.robots import get_robot
+
+            p = _node_params(self, DRIVER_PARAMS)
+            self.robot = get_robot(p["robot"])
+            cfg = DriverConfig(
+                dt=1.0 / p["rate_hz"],
+                deadline=p["deadline_ms"] * 1e-3,
+                acceleration=p["acceleration_limits"],
+            )
+            q0 = self.robot.start_configurations.get("matrix2024", self.robot.home)
+            self.driver = SimulatedDriver(
+                self.robot, np.asarray(q0, dtype=np.float64), cfg
+            )
+            self._lock = threading.Lock()
+            self._n_alarms = 0
+            ctrl = p["controller"]
+            deg = bool(p["topic_degrees"]) and ctrl is None
+            self._cmd: Any
+            if ctrl is not None:
+                self._cmd = CommandArraySubscriber(
+                    p["command_topic"] or controller_commands_topic(ctrl),
+                    callback=lambda q, _rx: self._command(q),
+                    node=self,
+                )
+            else:
+                self._cmd = JointStateSubscriber(
+                    p["command_topic"] or DRIVER_COMMAND_TOPIC,
+                    callback=lambda st: self._command(
+                        st.ordered(self.robot.joint_names) if st.name else st.position
+                    ),
+                    degrees=deg,
+                    node=self,
+                )
+            self._pub = JointStatePublisher(
+                p["state_topic"]
+                or (JOINT_STATES_TOPIC if ctrl else DRIVER_STATE_TOPIC),
+                self.robot.joint_names,
+                degrees=deg,
+                node=self,
+            )
+            self._timer = self.create_timer(cfg.dt, self._cycle)
+
+        def _command(self, q: Any) -> None:
+            with self._lock:
+                self.driver.command(np.asarray(q, dtype=np.float64))
+
+        def _cycle(self) -> None:
+            with self._lock:
+                q = self.driver.step()
+            if self.driver.dead:
+                return
+            self._pub.publish(
+                JointState(0.0, tuple(self.robot.joint_names), q, self.driver.v.copy())
+            )
+            while self._n_alarms < len(self.driver.alarms):
+                self.get_logger().warning(
+                    f"driver alarm: {self.driver.alarms[self._n_alarms].text}"
+                )
+                self._n_alarms += 1
+
+        def destroy_node(self) -> None:
+            self.destroy_timer(self._timer)
+            self._cmd.close()
+            self._pub.close()
+            super().destroy_node()
+
+    return SimpleNamespace(
+        DriverNode=DriverNode,
+        FollowJointTrajectoryNode=FollowJointTrajectoryNode,
+        EETrajectoryNode=EETrajectoryNode,
+    )
+
+
+def spin_nodes(nodes: Sequence[Any]) -> None:
+    """Spin components on one multi-threaded executor until Ctrl-C; then destroy them.
+
+    A goal's streaming thread and the state subscription of the same node need more
+    than one thread, hence ``MultiThreadedExecutor``.
+    """
+    require("rclpy", extra="ros", purpose="sloshlab.execution.ros2 (install ROS 2)")
+    from rclpy.executors import MultiThreadedExecutor
+
+    ex = MultiThreadedExecutor()
+    for n in nodes:
+        ex.add_node(n)
+    try:
+        ex.spin()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        for n in nodes:
+            n.destroy_node()
+        ex.shutdown()
