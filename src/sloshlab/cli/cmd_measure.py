@@ -49,10 +49,34 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     p.add_argument("-o", "--output", type=Path, required=True, help="output CSV file")
     p.add_argument(
         "--method",
-        choices=("plane", "thesis"),
+        choices=("model", "plane", "thesis"),
         default="plane",
-        help="plane: wall back-projection + plane fit (default); thesis: triangulate the "
-        "highest pixel of each camera (biased unless the cameras sit at the surface height)",
+        help="model: sub-pixel edge from the colour profile and a forward model of the "
+        "edge ray's path in the liquid, its depth calibrated so the two cameras agree; "
+        "plane: the 30%% saturation edge back-projected onto the wall + plane fit "
+        "(default); thesis: triangulate the highest pixel of each camera (biased unless "
+        "the cameras sit at the surface height)",
+    )
+    p.add_argument(
+        "--shape",
+        choices=("bessel", "plane"),
+        default="bessel",
+        help="--method model: surface shape between the wall points, the first "
+        "antisymmetric sloshing mode (default) or a plane",
+    )
+    p.add_argument(
+        "--transfer",
+        choices=("srgb", "linear"),
+        default="srgb",
+        help="--method model: how the videos encode light: srgb (cameras; default) or "
+        "linear (values proportional to light, like sloshlab's first synthetic renderer)",
+    )
+    p.add_argument(
+        "--edge-depth-mm",
+        type=float,
+        default=None,
+        help="--method model: the edge ray's path in the liquid [mm]; default: "
+        "calibrated on the video (the depth at which the two cameras agree best)",
     )
     p.add_argument(
         "--thresholds",
@@ -89,6 +113,9 @@ def _run(args: argparse.Namespace) -> int:
         args.experiment_dir,
         method=args.method,
         thresholds=args.thresholds,
+        shape=args.shape,
+        transfer=args.transfer,
+        edge_depth=None if args.edge_depth_mm is None else args.edge_depth_mm * 1e-3,
         setup_name=args.setup,
         progress=not args.no_progress and sys.stderr.isatty(),
         on_stage=stage,

@@ -57,7 +57,7 @@ __all__ = [
     "read_setup",
 ]
 
-Method = Literal["plane", "thesis"]
+Method = Literal["model", "plane", "thesis"]
 
 
 @dataclass(frozen=True)
@@ -332,6 +332,7 @@ class _CameraTrack:
     thresholds: Any
     fps: float
     u_cols: NDArray[np.float64]  # full-frame u of each crop column
+    step: int = 1
 
     @property
     def center(self) -> NDArray[np.float64]:
@@ -465,6 +466,8 @@ def _camera_pass(
     thresholds_mode: str,
     progress: bool,
     largest_blob: bool,
+    edge: str = "threshold",
+    transfer: Literal["srgb", "linear"] = "srgb",
 ) -> _CameraTrack:
     from sloshlab.vision.cameras import read_intrinsics
     from sloshlab.vision.video import iter_frames, probe_video
@@ -480,7 +483,16 @@ def _camera_pass(
     frames = iter_frames(cam.video)
     try:
         return _camera_pass_impl(
-            cam, setup, thresholds_mode, progress, largest_blob, intr, info, frames
+            cam,
+            setup,
+            thresholds_mode,
+            progress,
+            largest_blob,
+            intr,
+            info,
+            frames,
+            edge,
+            transfer,
         )
     finally:
         frames.close()  # closes the file, also when calibration fails
@@ -495,6 +507,8 @@ def _camera_pass_impl(
     intr: CameraIntrinsics,
     info: Any,
     frames: Any,
+    edge: str = "threshold",
+    transfer: Literal["srgb", "linear"] = "srgb",
 ) -> _CameraTrack:
     from sloshlab.frames import invert_transforms
     from sloshlab.vision.cameras import estimate_marker_pose, read_marker_pose
@@ -559,6 +573,8 @@ def _camera_pass_impl(
             background,
             reference,
             source=f"{cam.video} (camera {cam.name})",
+            edge="profile" if edge == "profile" else "threshold",
+            transfer=transfer,
         )
     seeds = None if largest_blob else seed_cols
     seg = LiquidSegmenter(thr, (roi[0], roi[1]), reference, seeds, step=step)
@@ -600,6 +616,7 @@ def _camera_pass_impl(
         thr,
         info.fps,
         _grid(roi, step)[0],
+        step,
     )
 
 
@@ -649,7 +666,7 @@ class Measurement:
         cameras' single-camera fits disagree beyond their rest scatter): such frames
         have ``eta``, ``eta_u`` and ``peak`` NaN.
     method : str
-        ``"plane"`` or ``"thesis"``.
+        ``"model"``, ``"plane"`` or ``"thesis"``.
     sync_offset : float
         ``t_left - t_right`` used [s].
     sync_zscore : float
@@ -815,6 +832,9 @@ def measure_experiment(
     progress: bool = False,
     on_stage: Callable[[str], None] | None = None,
     max_amplitude: float | None = None,
+    edge_depth: float | None = None,
+    shape: Literal["plane", "bessel"] = "bessel",
+    transfer: Literal["srgb", "linear"] = "srgb",
 ) -> Measurement:
     """Measure the sloshing height eta(t) from an experiment folder.
 
@@ -822,9 +842,12 @@ def measure_experiment(
     ----------
     directory : str or Path
         Folder holding ``setup.yaml``, the videos and the intrinsics.
-    method : {"plane", "thesis"}
-        ``"plane"`` (default): back-project the upper edge onto the wall and fit the
-        surface plane; ``"thesis"``: triangulate the highest pixels.
+    method : {"plane", "model", "thesis"}
+        ``"plane"`` (default): back-project the upper edge (the 30 % saturation
+        crossing) onto the wall and fit the surface plane; ``"model"``: the forward edge
+        model (:mod:`sloshlab.vision.edge_model`): the sub-pixel edge from the colour
+        profile in linear light, and the surface fitted so that each edge ray's path in
+        the liquid is the edge depth; ``"thesis"``: triangulate the highest pixels.
     thresholds : {"calibrated", "thesis"}
         ``"calibrated"`` (default): lighting-normalised HSV thresholds calibrated on the
         rest frames; ``"thesis"``: the lab's fixed thresholds, for comparison.
@@ -838,6 +861,15 @@ def measure_experiment(
         Largest sloshing height the liquid can reach [m], for the test against the
         neighbouring frames (:mod:`sloshlab.vision.quality`); default 1.25 times the
         series' 99th percentile of |eta|, at least 2 mm.
+    edge_depth : float, optional
+        ``method="model"``: the edge ray's path in the liquid [m]; default: calibrated
+        on the video (:func:`~sloshlab.vision.edge_model.calibrate_depth`).
+    shape : {"bessel", "plane"}
+        ``method="model"``: surface shape between the wall points (see
+        :func:`~sloshlab.vision.surface.fit_planes`).
+    transfer : {"srgb", "linear"}
+        ``method="model"``: how the videos encode light (see
+        :class:`~sloshlab.vision.segment.HsvThresholds`).
 
     Returns
     -------
@@ -859,8 +891,17 @@ def measure_experiment(
     from sloshlab.vision.sync import sync_videos
     from sloshlab.vision.video import probe_video
 
-    if method not in ("plane", "thesis"):
-        msg = f"method must be 'plane' or 'thesis', got {method!r}"
+    if shape not in ("bessel", "plane") or transfer not in ("srgb", "linear"):
+        msg = (
+            f"shape must be 'bessel' or 'plane' and transfer 'srgb' or 'linear', got "
+            f"{shape!r}, {transfer!r}"
+        )
+        raise ConfigError(msg)
+    if edge_depth is not None and not (0.0 <= edge_depth < 0.05):
+        msg = f"edge_depth must be in [0, 0.05) m, got {edge_depth!r}"
+        raise ConfigError(msg)
+    if method not in ("model", "plane", "thesis"):
+        msg = f"method must be 'model', 'plane' or 'thesis', got {method!r}"
         raise ConfigError(msg)
     if thresholds not in ("calibrated", "thesis"):
         msg = f"thresholds must be 'calibrated' or 'thesis', got {thresholds!r}"
@@ -887,9 +928,12 @@ def measure_experiment(
         offset, zscore = s.offset, s.zscore
     stage("left camera")
     blob = method == "thesis"
-    L = _camera_pass(setup.left, setup, thresholds, progress, blob)
+    edge = (
+        "profile" if method == "model" and thresholds == "calibrated" else "threshold"
+    )
+    L = _camera_pass(setup.left, setup, thresholds, progress, blob, edge, transfer)
     stage("right camera")
-    Rt = _camera_pass(setup.right, setup, thresholds, progress, blob)
+    Rt = _camera_pass(setup.right, setup, thresholds, progress, blob, edge, transfer)
     # right frames on the left clock; keep left frames inside the right's span
     tr = Rt.t + offset
     inside = (L.t >= tr[0]) & (L.t <= tr[-1])
@@ -952,7 +996,7 @@ def measure_experiment(
     }
     info["radius"] = spec.radius
     stage("height")
-    if method == "plane":
+    if method in ("model", "plane"):
         cams = []
         for trk, e in ((L, L.edges[idx]), (Rt, r_edges)):
             u = np.broadcast_to(trk.u_cols, e.shape)
@@ -961,7 +1005,18 @@ def measure_experiment(
             ok = np.isfinite(e)
             d[ok] = trk.rays(pix[ok])
             cams.append((trk.center, d))
-        fit = fit_planes(cams, spec.radius, init=(spec.fill_height, 0.0, 0.0))
+        depth = None
+        if method == "model" and edge_depth is not None:
+            depth = [float(edge_depth) for _ in cams]
+        elif method == "model":
+            depth = _edge_depths(cams, spec, n_rest, info, shape)
+        fit = fit_planes(
+            cams,
+            spec.radius,
+            init=(spec.fill_height, 0.0, 0.0),
+            depth=depth,
+            shape=shape,
+        )
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN: raised below
             rest = np.nanmedian(fit.coef[:n_rest], axis=0)
@@ -973,8 +1028,15 @@ def measure_experiment(
         # measure of the error and a per-frame consistency test
         init_c = np.where(np.isfinite(fit.coef), fit.coef, [spec.fill_height, 0.0, 0.0])
         eta_cam = []
-        for c in cams:
-            f1 = fit_planes([c], spec.radius, init=init_c, n_iter=3)
+        for k, c in enumerate(cams):
+            f1 = fit_planes(
+                [c],
+                spec.radius,
+                init=init_c,
+                n_iter=3,
+                depth=None if depth is None else [depth[k]],
+                shape=shape,
+            )
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN: a NaN camera
                 r1 = np.nanmedian(f1.coef[:n_rest], axis=0)
@@ -1055,6 +1117,23 @@ def measure_experiment(
         info,
         eta_u,
     )
+
+
+def _edge_depths(
+    cams: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
+    spec: ContainerSpec,
+    n_rest: int,
+    info: dict[str, Any],
+    shape: Literal["plane", "bessel"],
+) -> list[float]:
+    """Return each camera's edge depth ``tau`` [m] (see :mod:`.edge_model`)."""
+    from sloshlab.vision.edge_model import calibrate_depth
+
+    cal = calibrate_depth(
+        cams, spec.radius, (spec.fill_height, 0.0, 0.0), n_rest, shape=shape
+    )
+    info["edge_model"] = cal
+    return [cal.depth for _ in cams]
 
 
 def _robust_std(x: NDArray[np.float64]) -> float:

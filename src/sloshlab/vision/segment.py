@@ -20,7 +20,7 @@ Per frame (a BGR crop around the container):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -40,8 +40,28 @@ __all__ = [
 REFERENCE_GREY = 200.0
 
 
+#: Rows above and below the first liquid row over which the profile edge is summed.
+PROFILE_ROWS = (3, 3)
+
+
 def _cv2() -> Any:
     return require("cv2", extra="vision", purpose="sloshlab.vision.segment")
+
+
+def srgb_to_linear(values: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Decode sRGB-encoded grey levels (0..255) to linear light on the same scale."""
+    v = np.asarray(values, dtype=np.float64) / 255.0
+    lin = np.where(v <= 0.04045, v / 12.92, ((v + 0.055) / 1.055) ** 2.4)
+    return np.asarray(255.0 * lin, dtype=np.float64)
+
+
+#: Decoding table of :func:`srgb_to_linear` for uint8 grey levels.
+_SRGB_LUT = srgb_to_linear(np.arange(256, dtype=np.float64))
+
+
+def _chroma(bgr: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Colour minus its grey component (mean of the channels), shape (..., 3)."""
+    return np.asarray(bgr - bgr.mean(axis=-1, keepdims=True), dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -60,6 +80,15 @@ class HsvThresholds:
         Minimum value (brightness).
     normalize : bool
         Whether frames are lighting-normalised before thresholding.
+    background_bgr, liquid_bgr : tuple of float, optional
+        Median lighting-normalised BGR colour of the backdrop and of the deep liquid at
+        rest. When both are given, the sub-pixel edge is the *profile* edge (see
+        :class:`LiquidSegmenter`); otherwise the row where the saturation crosses
+        ``s_min``.
+    transfer : {"srgb", "linear"}
+        How the video encodes light, for the profile edge: ``"srgb"`` (cameras, H.264
+        video: decoded to linear light first) or ``"linear"`` (values proportional to
+        the light, e.g. :mod:`sloshlab.vision.synthetic`).
     """
 
     hue_center: float
@@ -67,6 +96,9 @@ class HsvThresholds:
     s_min: float
     v_min: float = 0.0
     normalize: bool = True
+    background_bgr: tuple[float, float, float] | None = None
+    liquid_bgr: tuple[float, float, float] | None = None
+    transfer: Literal["srgb", "linear"] = "srgb"
 
     def __post_init__(self) -> None:
         if not (0 <= self.hue_center < 180 and 0 < self.hue_halfwidth <= 90):
@@ -78,6 +110,27 @@ class HsvThresholds:
         if not (0 <= self.s_min <= 255 and 0 <= self.v_min <= 255):
             msg = f"s_min and v_min must be in [0, 255], got {self.s_min}, {self.v_min}"
             raise ConfigError(msg)
+        if (self.background_bgr is None) != (self.liquid_bgr is None):
+            msg = "background_bgr and liquid_bgr must be given together"
+            raise ConfigError(msg)
+        if self.transfer not in ("srgb", "linear"):
+            msg = f"transfer must be 'srgb' or 'linear', got {self.transfer!r}"
+            raise ConfigError(msg)
+        if self.background_bgr is not None and self.liquid_bgr is not None:
+            d = _chroma(np.asarray(self.liquid_bgr, float)) - _chroma(
+                np.asarray(self.background_bgr, float)
+            )
+            if not np.all(np.isfinite(d)) or float(d @ d) < 25.0:
+                msg = (
+                    f"liquid colour {self.liquid_bgr} and backdrop colour "
+                    f"{self.background_bgr} differ by less than 5 grey levels in chroma"
+                )
+                raise ConfigError(msg)
+
+    @property
+    def edge_model(self) -> Literal["profile", "threshold"]:
+        """Sub-pixel edge rule: ``"profile"`` or ``"threshold"`` (see the class)."""
+        return "threshold" if self.liquid_bgr is None else "profile"
 
     @classmethod
     def from_ranges(
@@ -191,6 +244,52 @@ class LiquidSegmenter:
             lo, hi = max(0.0, 90 - hw), min(179.0, 90 + hw)
         self._lo = np.array([lo, thresholds.s_min, thresholds.v_min])
         self._hi = np.array([hi, 255.0, 255.0])
+        self._profile: tuple[NDArray[np.float64], float] | None = None
+        self._linear = False
+        if thresholds.background_bgr is not None and thresholds.liquid_bgr is not None:
+            bg_c = np.asarray(thresholds.background_bgr, float)
+            lq_c = np.asarray(thresholds.liquid_bgr, float)
+            self._linear = thresholds.transfer == "srgb"
+            if self._linear:
+                bg_c, lq_c = srgb_to_linear(bg_c), srgb_to_linear(lq_c)
+            bg = _chroma(bg_c)
+            dl = _chroma(lq_c) - bg
+            # f = (chroma(c) - chroma(bg)) . dl / |dl|^2 = c . k - k0 (chroma is linear)
+            k = _chroma(dl) / float(dl @ dl)
+            self._profile = (k, float(bg @ k))
+
+    def _profile_edge(
+        self,
+        norm: NDArray[np.uint8],
+        rows: NDArray[np.intp],
+        cols: NDArray[np.intp],
+    ) -> NDArray[np.float64]:
+        """Sub-pixel edge row (crop rows) from the colour profile around ``rows``.
+
+        Each pixel's colour is decoded to linear light (``transfer="srgb"``), where a
+        pixel that sees both is the mixture of backdrop and liquid. Its liquid fraction
+        ``f`` is its chroma's projection on the liquid's
+        chroma relative to the backdrop, clipped to [0, 1]; chroma (the colour minus its
+        grey) is linear in the mixture of backdrop and liquid in a pixel, and blind to a
+        change of brightness. The edge is ``r_a - 1/2 + sum_k (1 - f_k)`` over the rows
+        ``r_a..r_b`` around the first liquid row: the position of a step that holds the
+        same amount of backdrop, whatever the blur or the sub-pixel phase. For
+        Beer-Lambert absorption the step sits where the ray's path in the liquid is the
+        mean free path of the chroma, ``1 / mu`` (see :mod:`sloshlab.vision.edge_model`).
+        """
+        assert self._profile is not None
+        k, k0 = self._profile
+        h = norm.shape[0]
+        up, down = PROFILE_ROWS
+        off = np.arange(-up, down + 1)
+        rr = rows[None, :] + off[:, None]  # (n_rows, n_cols)
+        inside = (rr >= 0) & (rr < h)
+        px = norm[np.clip(rr, 0, h - 1), cols[None, :]]
+        px = _SRGB_LUT[px] if self._linear else px.astype(np.float64)
+        f = np.clip(px @ k - k0, 0.0, 1.0)
+        # rows outside the crop: backdrop above, liquid below
+        f = np.where(inside, f, (rr >= h).astype(np.float64))
+        return np.asarray((rows - up) - 0.5 + (1.0 - f).sum(axis=0), dtype=np.float64)
 
     def reference_color(self, roi: NDArray[np.uint8]) -> NDArray[np.float64]:
         """Median BGR colour of the reference region in a crop, shape (3,)."""
@@ -199,16 +298,24 @@ class LiquidSegmenter:
         px = roi.reshape(-1, 3)[self._ref_idx]
         return np.asarray(np.median(px, axis=0), dtype=np.float64)
 
+    def normalized(self, roi: NDArray[np.uint8]) -> NDArray[np.uint8]:
+        """Return the crop with the reference region mapped to grey (if normalising)."""
+        if not self.thresholds.normalize:
+            return roi
+        cv2 = _cv2()
+        ref = np.maximum(self.reference_color(roi), 1.0)
+        return np.asarray(cv2.transform(roi, np.diag(REFERENCE_GREY / ref)))
+
     def hsv(self, roi: NDArray[np.uint8]) -> NDArray[np.uint8]:
         """Return the lighting-normalised HSV of a crop.
 
         The hue is rotated to put the liquid at 90 when its range wraps around 0/180.
         """
+        return self._hsv(self.normalized(roi))
+
+    def _hsv(self, norm: NDArray[np.uint8]) -> NDArray[np.uint8]:
         cv2 = _cv2()
-        if self.thresholds.normalize:
-            ref = np.maximum(self.reference_color(roi), 1.0)
-            roi = cv2.transform(roi, np.diag(REFERENCE_GREY / ref))
-        hsv = cv2.cvtColor(roi, cv2.COLOR_BGR2HSV)
+        hsv = cv2.cvtColor(norm, cv2.COLOR_BGR2HSV)
         return np.asarray(cv2.LUT(hsv, self._lut) if self._rotate else hsv)
 
     def mask(
@@ -222,7 +329,9 @@ class LiquidSegmenter:
     def __call__(self, roi: NDArray[np.uint8]) -> FrameEdges:
         """Segment one crop (BGR uint8) and return its upper edge."""
         cv2 = _cv2()
-        m, hsv = self.mask(roi)
+        norm = self.normalized(roi)
+        hsv = self._hsv(norm)
+        m = cv2.inRange(hsv, self._lo, self._hi)
         h, w = m.shape
         x0, y0 = self.origin
         if self._seeds is not None:
@@ -252,14 +361,17 @@ class LiquidSegmenter:
             rows = r[cols]
             area = int(stats[k, cv2.CC_STAT_AREA])
         edge = np.full(w, np.nan, np.float32)
-        s = hsv[..., 1]
-        thr = float(self.thresholds.s_min)
-        above = np.maximum(rows - 1, 0)
-        s1 = s[rows, cols].astype(np.float32)
-        s0 = s[above, cols].astype(np.float32)
-        den = s1 - s0
-        frac = np.where(den > 0, (thr - s0) / np.where(den > 0, den, 1.0), 0.5)
-        sub = above + np.clip(frac, 0.0, 1.0) * (rows - above)
+        if self._profile is not None:
+            sub = self._profile_edge(norm, rows, cols)
+        else:
+            s = hsv[..., 1]
+            thr = float(self.thresholds.s_min)
+            above = np.maximum(rows - 1, 0)
+            s1 = s[rows, cols].astype(np.float32)
+            s0 = s[above, cols].astype(np.float32)
+            den = s1 - s0
+            frac = np.where(den > 0, (thr - s0) / np.where(den > 0, den, 1.0), 0.5)
+            sub = above + np.clip(frac, 0.0, 1.0) * (rows - above)
         st = self.step
         c0 = 0.5 * (st - 1)
         edge[cols] = y0 + st * sub + c0
@@ -276,6 +388,8 @@ def calibrate_thresholds(
     reference: NDArray[np.bool_],
     *,
     source: str = "camera",
+    edge: Literal["profile", "threshold"] = "profile",
+    transfer: Literal["srgb", "linear"] = "srgb",
 ) -> HsvThresholds:
     """Calibrate HSV thresholds from crops of frames at rest.
 
@@ -291,6 +405,12 @@ def calibrate_thresholds(
         Backdrop pixels for lighting normalisation.
     source : str
         Name used in error messages.
+    edge : {"profile", "threshold"}
+        Sub-pixel edge rule the thresholds select: ``"profile"`` (default) also stores
+        the backdrop's and the liquid's median colours, ``"threshold"`` does not (the
+        saturation crossing of ``s_min``).
+    transfer : {"srgb", "linear"}
+        The video's transfer function (see :class:`HsvThresholds`).
 
     Returns
     -------
@@ -319,9 +439,11 @@ def calibrate_thresholds(
         HsvThresholds(90.0, 90.0, 0.0, 0.0, True), (0, 0), reference
     )
     hs, ss, vs, sb = [], [], [], []
+    col_liq, col_bg = [], []
     for roi in rest_rois:
-        ref = np.maximum(probe.reference_color(roi), 1.0)
-        norm = cv2.transform(roi, np.diag(REFERENCE_GREY / ref))
+        norm = probe.normalized(roi)
+        col_liq.append(np.median(norm[liquid], axis=0))
+        col_bg.append(np.median(norm[background], axis=0))
         hsv = cv2.cvtColor(norm, cv2.COLOR_BGR2HSV)
         hs.append(hsv[..., 0][liquid])
         ss.append(hsv[..., 1][liquid])
@@ -352,4 +474,16 @@ def calibrate_thresholds(
         raise CalibrationError(msg)
     s_min = max(med_bg + 0.3 * (med_liq - med_bg), p99_bg + 10.0)
     v_min = 0.25 * float(np.percentile(v_liq, 5))
-    return HsvThresholds(float(center), halfwidth, float(s_min), float(v_min), True)
+    liq_c = np.median(np.array(col_liq), axis=0)
+    bg_c = np.median(np.array(col_bg), axis=0)
+    profile = edge == "profile"
+    return HsvThresholds(
+        float(center),
+        halfwidth,
+        float(s_min),
+        float(v_min),
+        True,
+        (float(bg_c[0]), float(bg_c[1]), float(bg_c[2])) if profile else None,
+        (float(liq_c[0]), float(liq_c[1]), float(liq_c[2])) if profile else None,
+        transfer,
+    )

@@ -20,11 +20,15 @@ distance between the rays is returned as a quality figure.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
+
+from sloshlab.errors import ShapeError
 
 __all__ = [
     "PlaneFit",
@@ -33,6 +37,28 @@ __all__ = [
     "triangulate_midpoints",
     "wall_intersections",
 ]
+
+
+#: First zero of J1', the radial wavenumber of the first antisymmetric mode (xi_11).
+XI_11 = 1.8411837813406593
+
+
+def bessel_shape(rho: npt.ArrayLike) -> NDArray[np.float64]:
+    """Return ``B(rho) = J1(xi rho) / (rho J1(xi))``, 1 at the wall (``rho = r / R = 1``).
+
+    The first antisymmetric sloshing mode is ``z = c + (a x + b y) B(r / R)``; ``B``
+    tends to ``xi / (2 J1(xi)) = 1.582`` at the axis.
+    """
+    from scipy.special import j1
+
+    r = np.asarray(rho, dtype=np.float64)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.where(
+            r > 1e-9,
+            j1(XI_11 * r) / (np.where(r > 1e-9, r, 1.0) * j1(XI_11)),
+            XI_11 / (2.0 * j1(XI_11)),
+        )
+    return np.asarray(out, dtype=np.float64)
 
 
 def wall_intersections(
@@ -143,6 +169,8 @@ def fit_planes(
     min_scale: float = 2e-4,
     min_points: int = 8,
     correlation_length: float = 4.0,
+    depth: Sequence[float] | None = None,
+    shape: Literal["plane", "bessel"] = "plane",
 ) -> PlaneFit:
     """Fit the surface plane per frame to upper-edge rays of one or more cameras.
 
@@ -169,11 +197,27 @@ def fit_planes(
     correlation_length : float
         Number of neighbouring edge points whose errors are taken as fully correlated
         (the covariance is multiplied by it).
+    depth : sequence of float, optional
+        Per camera, the path [m] of an edge ray in the liquid (the forward edge model,
+        :mod:`sloshlab.vision.edge_model`): each ray's wall point is the one below the
+        current plane, moved that far along its chord. Without it, the wall back-
+        projection: the far wall point for a camera above the plane, the near one below.
+    shape : {"plane", "bessel"}
+        Surface shape: the plane ``z = c + a x + b y``, or the first antisymmetric
+        Bessel mode ``z = c + (a x + b y) B(r)`` with :func:`bessel_shape` ``B``, which
+        is the same on the wall (so ``coef`` and :func:`peak_from_planes` keep their
+        meaning) and flat across the wall (``d/dr (r B) = 0`` at ``r = R``). It matters
+        only for points off the wall (``depth`` > 0).
 
     Returns
     -------
     PlaneFit
     """
+    from sloshlab.vision.edge_model import edge_points
+
+    if depth is not None and len(depth) != len(cams):
+        msg = f"depth has {len(depth)} values for {len(cams)} cameras"
+        raise ShapeError(msg)
     pts = []
     for origin, dirs in cams:
         near, far, off = wall_intersections(origin, dirs, radius)
@@ -186,14 +230,23 @@ def fit_planes(
     x = y = z = w = None
     for _ in range(n_iter):
         xs, ys, zs = [], [], []
-        for origin, near, far in pts:
-            plane_at_cam = coef[:, 0] + coef[:, 1] * origin[0] + coef[:, 2] * origin[1]
-            above = (origin[2] > plane_at_cam)[:, None, None]
-            sel = np.where(above, far, near)
+        for k, (origin, near, far) in enumerate(pts):
+            if depth is not None:
+                sel = edge_points(near, far, coef, float(depth[k]))
+            else:
+                plane_at_cam = (
+                    coef[:, 0] + coef[:, 1] * origin[0] + coef[:, 2] * origin[1]
+                )
+                above = (origin[2] > plane_at_cam)[:, None, None]
+                sel = np.where(above, far, near)
             xs.append(sel[..., 0])
             ys.append(sel[..., 1])
             zs.append(sel[..., 2])
         x, y, z = (np.concatenate(v, axis=1) for v in (xs, ys, zs))
+        if shape == "bessel":
+            # z = c + (a x + b y) B(r): the first antisymmetric mode, the plane at the wall
+            sc = bessel_shape(np.hypot(x, y) / radius)
+            x, y = x * sc, y * sc
         valid = np.isfinite(z)
         xv, yv, zv = (np.where(valid, v, 0.0) for v in (x, y, z))
         pred = coef[:, :1] + coef[:, 1:2] * xv + coef[:, 2:3] * yv
