@@ -17,6 +17,8 @@ Modules (OpenCV, PyAV and PyYAML are imported only when a function needs them):
 * :mod:`~sloshlab.vision.debug` -- per-frame overlays and a contact sheet
   (``sloshlab measure --debug``).
 * :mod:`~sloshlab.vision.synthetic` -- the synthetic two-camera renderer used by the tests.
+* :mod:`~sloshlab.vision.synthetic2` -- a second, independent generator (ray-cast Bessel
+  free surface, Beer-Lambert dye, its own lighting and lens, motion blur, H.264 bitrate).
 """
 
 from __future__ import annotations
