@@ -40,6 +40,7 @@ import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
 
+from sloshlab.design.ocp import KnotLaw
 from sloshlab.errors import ConfigError, LimitError
 from sloshlab.robots.model import RobotModel
 from sloshlab.sloshing.container import Container
@@ -54,6 +55,7 @@ from sloshlab.sloshing.tray import (
 __all__ = [
     "Candidate",
     "DesignOptions",
+    "KnotLaw",
     "DesignPath",
     "DesignResult",
     "RobustRanges",
@@ -95,9 +97,17 @@ class DesignPath:
 
     @classmethod
     def from_joints(
-        cls, robot: RobotModel, q: npt.ArrayLike, flange2tcp: npt.ArrayLike
+        cls,
+        robot: RobotModel,
+        q: npt.ArrayLike,
+        flange2tcp: npt.ArrayLike,
+        *,
+        min_step: float = 1e-3,
     ) -> DesignPath:
         """Path through joint samples (rest rows are dropped).
+
+        Samples closer than ``min_step`` times the path length to the previous kept
+        one are dropped too (the first and last are kept).
 
         Raises
         ------
@@ -117,6 +127,21 @@ class DesignPath:
         if qa.shape[0] < 4 or length[-1] <= 0:
             msg = "the path does not move: fewer than 4 distinct joint samples"
             raise ConfigError(msg)
+        # thin samples closer than min_step (of the length): near a rest the recorded
+        # steps are ~1e-7 of the length, and the spline through their quantisation
+        # noise has q''(s) ~ 1e7 there
+        kept = [0]
+        for i in range(1, qa.shape[0] - 1):
+            if length[i] - length[kept[-1]] >= min_step * length[-1]:
+                kept.append(i)
+        if (
+            len(kept) > 1
+            and length[-1] - length[kept[-1]] < 0.5 * min_step * length[-1]
+        ):
+            kept.pop()
+        kept.append(qa.shape[0] - 1)
+        if len(kept) >= 4:
+            qa, length = qa[kept], length[kept]
         return cls(
             s=length / length[-1],
             q=qa,
@@ -291,11 +316,13 @@ class DesignOptions:
         Enforce the robot's joint acceleration limits (times ``accel_factor``).
     accel_factor : float
         Scale of the acceleration limits.
-    shape : {"optimise", "trapezoidal", "fixed", "freeform"}
+    shape : {"optimise", "trapezoidal", "fixed", "freeform", "ocp"}
         Law shape: searched ratios, the thesis' trapezoidal law (T/2, T/4, T/4), the
         ``ratios`` given, or ``"freeform"``: the searched ratios, then a
         piecewise-constant speed over ``freeform_bins`` equal parts of the first stage
-        (:attr:`Candidate.steps`), refined with Nelder-Mead from the ratio optimum.
+        (:attr:`Candidate.steps`), refined with Nelder-Mead from the ratio optimum;
+        ``"ocp"``: the minimum-time free-form law of :mod:`sloshlab.design.ocp`
+        (SLSQP over ``s_dot^2`` on ``ocp_knots`` segments).
     ratios : tuple of 2 float
         ``(r2, r3)`` for ``shape="fixed"``; stage durations ``T1, r2 T1, r3 T1``.
     ratio_bounds : tuple of 2 float
@@ -315,6 +342,15 @@ class DesignOptions:
     freeform_bins, freeform_evaluations : int
         Number of speed bins and Nelder-Mead budget (objective calls) of the
         free-form refinement.
+    ocp_knots, ocp_iterations : int
+        ``shape="ocp"`` (:mod:`sloshlab.design.ocp`): number of path segments N of
+        the knot law and SLSQP iteration budget.
+    ocp_fd_step : float
+        Finite-difference step of the sloshing Jacobian in ``log(s_dot^2)`` at each
+        knot.
+    ocp_warm_fir : bool
+        Also warm-start the optimal control from the FIR ratio optimum (its
+        differential evolution first); the shorter of the two is returned.
     """
 
     model: str = "NL2"
@@ -337,6 +373,10 @@ class DesignOptions:
     freeform_bins: int = 6
     freeform_evaluations: int = 120
     seed: int = 0
+    ocp_knots: int = 40
+    ocp_iterations: int = 30
+    ocp_fd_step: float = 0.01
+    ocp_warm_fir: bool = False
 
     def __post_init__(self) -> None:
         for m in (self.model, *self.check_models):
@@ -361,10 +401,10 @@ class DesignOptions:
         if not (math.isfinite(self.accel_factor) and self.accel_factor > 0):
             msg = f"accel_factor must be > 0, got {self.accel_factor!r}"
             raise ConfigError(msg)
-        if self.shape not in ("optimise", "trapezoidal", "fixed", "freeform"):
+        if self.shape not in ("optimise", "trapezoidal", "fixed", "freeform", "ocp"):
             msg = (
-                "shape must be 'optimise', 'trapezoidal', 'fixed' or 'freeform', "
-                f"got {self.shape!r}"
+                "shape must be 'optimise', 'trapezoidal', 'fixed', 'freeform' or "
+                f"'ocp', got {self.shape!r}"
             )
             raise ConfigError(msg)
         lo, hi = self.ratio_bounds
@@ -373,6 +413,12 @@ class DesignOptions:
             raise ConfigError(msg)
         if not all(math.isfinite(r) and r > 0 for r in self.ratios):
             msg = f"ratios must be positive, got {self.ratios!r}"
+            raise ConfigError(msg)
+        if not (self.ocp_knots >= 4 and self.ocp_iterations >= 1):
+            msg = "ocp_knots must be >= 4 and ocp_iterations >= 1"
+            raise ConfigError(msg)
+        if not (math.isfinite(self.ocp_fd_step) and 0 < self.ocp_fd_step < 1):
+            msg = f"ocp_fd_step must be in (0, 1), got {self.ocp_fd_step!r}"
             raise ConfigError(msg)
         if not (self.freeform_bins >= 1 and self.freeform_evaluations >= 1):
             msg = "freeform_bins and freeform_evaluations must be >= 1"
@@ -455,7 +501,7 @@ def _kinematics(
 
 
 def _padded(
-    cands: Sequence[Candidate], dt: float, settle: float
+    cands: Sequence[Candidate | KnotLaw], dt: float, settle: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], list[int]]:
     profs = [c.profile(dt) for c in cands]
     lengths = [p[0].shape[0] for p in profs]
@@ -482,7 +528,11 @@ class _Realised:
 
 
 def _realise(
-    path: DesignPath, cands: Sequence[Candidate], opts: DesignOptions, *, settle: float
+    path: DesignPath,
+    cands: Sequence[Candidate | KnotLaw],
+    opts: DesignOptions,
+    *,
+    settle: float,
 ) -> _Realised:
     """Sample the candidates (padded at rest to one grid) into joints and tray poses."""
     dt = opts.dt
@@ -497,7 +547,7 @@ def _realise(
 def evaluate_candidates(
     path: DesignPath,
     tray: Tray,
-    cands: Sequence[Candidate],
+    cands: Sequence[Candidate | KnotLaw],
     opts: DesignOptions,
     *,
     sloshing: bool = True,
@@ -738,15 +788,19 @@ class DesignResult:
         The unshaped thesis law (trapezoidal, no filter) at its shortest feasible
         duration, when requested.
     kinematic_bound : float
-        Shortest duration within the law family from the joint limits alone [s].
+        Shortest duration within the law family from the joint limits alone [s]
+        (for ``shape="ocp"`` the rigid-body bound).
     n_evaluations : int
         Candidate evaluations spent.
     wall_time : float
         Seconds spent.
     options : DesignOptions
+    rigid_body_bound : float or None
+        Time-optimal free-form law under the joint limits alone [s]
+        (:func:`sloshlab.design.ocp.rigid_body_bound`), for ``shape="ocp"``.
     """
 
-    candidate: Candidate
+    candidate: Candidate | KnotLaw
     evaluation: Evaluation
     t: NDArray[np.float64]
     q: NDArray[np.float64]
@@ -760,6 +814,7 @@ class DesignResult:
     n_evaluations: int
     wall_time: float
     options: DesignOptions
+    rigid_body_bound: float | None = None
 
     @property
     def duration(self) -> float:
@@ -809,7 +864,34 @@ def optimize_motion(
     t0 = time.perf_counter()
     counter = _Counter()
     filt = _filter_of(tray, opts)
-    if opts.shape == "trapezoidal":
+    best: tuple[Candidate | KnotLaw, Evaluation]
+    rigid: float | None = None
+    thesis: tuple[Candidate, Evaluation] | None = None
+    if opts.shape == "ocp":
+        from sloshlab.design.ocp import knot_law_from_profile, ocp_optimize
+        from sloshlab.design.ocp import rigid_body_bound as _rigid
+
+        bound_law = _rigid(path, opts, n_knots=opts.ocp_knots)
+        rigid = bound_law.duration(opts.dt)
+        # warm starts: the rigid-body law and the thesis' FIR law (both scaled)
+        thesis = _shortest(path, tray, opts, (0.5, 0.5), (None, 0.0), counter)
+        s, sd, _ = thesis[0].profile(opts.dt)
+        knots = np.asarray(bound_law.knots)
+        warm = [bound_law, knot_law_from_profile(s, sd, knots)]
+        fir: tuple[Candidate | KnotLaw, Evaluation] | None = None
+        if opts.ocp_warm_fir:
+            # and the FIR ratio optimum (differential evolution)
+            r = optimize_motion(
+                path, tray, replace(opts, shape="optimise"), baseline=False
+            )
+            counter.n += r.n_evaluations
+            fir = (r.candidate, r.evaluation)
+            s, sd, _ = r.candidate.profile(opts.dt)
+            warm.append(knot_law_from_profile(s, sd, knots))
+        best = ocp_optimize(path, tray, opts, warm, bound_law, counter)
+        if fir is not None and fir[1].duration < best[1].duration:
+            best = fir
+    elif opts.shape == "trapezoidal":
         best = _shortest(path, tray, opts, (0.5, 0.5), filt, counter)
     elif opts.shape == "fixed":
         best = _shortest(path, tray, opts, opts.ratios, filt, counter)
@@ -846,6 +928,8 @@ def optimize_motion(
             best = _freeform(path, tray, opts, best, filt, counter)
     kin_cache: dict[tuple[float, float], float] = {}
     kin_opts = opts
+    if rigid is not None:
+        kin_cache[(0.0, 0.0)] = rigid
 
     def kin_objective(r: NDArray[np.float64]) -> float:
         key = (round(float(r[0]), 4), round(float(r[1]), 4))
@@ -856,22 +940,23 @@ def optimize_motion(
         return kin_cache[key]
 
     lo_r, hi_r = opts.ratio_bounds
-    differential_evolution(
-        kin_objective,
-        bounds=[(lo_r, hi_r), (lo_r, hi_r)],
-        maxiter=opts.max_iterations,
-        popsize=opts.popsize,
-        seed=opts.seed,
-        polish=False,
-        tol=1e-3,
-    )
+    if rigid is None:
+        differential_evolution(
+            kin_objective,
+            bounds=[(lo_r, hi_r), (lo_r, hi_r)],
+            maxiter=opts.max_iterations,
+            popsize=opts.popsize,
+            seed=opts.seed,
+            polish=False,
+            tol=1e-3,
+        )
     kin_bound = min(kin_cache.values())
     base = None
     if baseline:
-        base = (
-            best
-            if opts.shape == "trapezoidal" and not opts.exp_filter
-            else _shortest(
+        if opts.shape == "trapezoidal" and not opts.exp_filter:
+            thesis = (Candidate(best[0].durations), best[1])
+        if thesis is None:
+            thesis = _shortest(
                 path,
                 tray,
                 replace(opts, exp_filter=False),
@@ -879,7 +964,7 @@ def optimize_motion(
                 (None, 0.0),
                 counter,
             )
-        )
+        base = thesis
     cand, ev = best
     mo = _realise(path, [cand], opts, settle=opts.settle)
     n = mo.lengths[0]
@@ -900,6 +985,7 @@ def optimize_motion(
         n_evaluations=counter.n,
         wall_time=time.perf_counter() - t0,
         options=opts,
+        rigid_body_bound=rigid,
     )
 
 
