@@ -23,7 +23,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
             "warning above v_max/2, thesis §3.2.2), then publishes one sample every "
             "2 ms on /comau_smart_six/joint_command (sensor_msgs/JointState). A missed deadline "
             "(overrun), Ctrl-C, a stalled feedback or a lost ROS master brings the arm to rest "
-            "along the path. Exit code 0: done; 3: stopped early (reason printed)."
+            "along the path. Exit code 0: done and the arm followed (within --goal-tolerance of "
+            "the last sample --goal-time after it, no driver alarm); 3: stopped early or "
+            "the arm did not follow (reason printed)."
         ),
     )
     p.add_argument("csv", help="joint trajectory CSV [rad]")
@@ -53,6 +55,14 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     p.add_argument("--command-topic", help="override the command topic")
     p.add_argument("--state-topic", help="override the joint-state topic")
+    p.add_argument(
+        "--alarm-topic",
+        default="/comau_smart_six/alarms",
+        metavar="TOPIC",
+        help="the driver's std_msgs/String alarms (ROS 1 and DDS driver mode; default "
+        "/comau_smart_six/alarms): an alarm during the stream aborts it and fails the "
+        "run; '' = do not watch",
+    )
     p.add_argument(
         "--overrun",
         choices=["stop", "warn"],
@@ -93,6 +103,26 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         metavar="S",
         help="how long to wait for the joint state and the driver [s] (default 5)",
     )
+    p.add_argument(
+        "--goal-tolerance",
+        dest="goal_tolerance",
+        type=float,
+        default=0.01,
+        metavar="RAD",
+        help="success needs every joint's final |measured - commanded| within this [rad] "
+        "(control_msgs' goal_tolerance, in rad as the action servers take it; default "
+        "0.01 rad = 0.57 deg)",
+    )
+    p.add_argument(
+        "--goal-time",
+        dest="goal_time",
+        type=float,
+        default=0.6,
+        metavar="S",
+        help="how long after the last sample the arm may take to get within the goal "
+        "tolerance [s] (control_msgs' goal_time_tolerance; default 0.6 s, the Comau "
+        "driver's)",
+    )
     p.add_argument("--log", metavar="MCAP", help="write an MCAP experiment log")
     p.set_defaults(func=_run)
 
@@ -102,11 +132,24 @@ def _run(args: argparse.Namespace) -> int:
 
     from sloshlab._signals import StopRequest, exit_status, stop_signals
     from sloshlab.cli._common import joint_file_options
+    from sloshlab.errors import ConfigError
     from sloshlab.execution.player import stream_joint_csv
     from sloshlab.execution.streamer import StreamConfig, Streamer
     from sloshlab.robots import get_robot
 
     q_offset, unwrap = joint_file_options(args, get_robot(args.robot))
+    if not (math.isfinite(args.goal_tolerance) and args.goal_tolerance > 0):
+        msg = f"--goal-tolerance must be a finite angle > 0 rad, got {args.goal_tolerance!r}"
+        raise ConfigError(msg)
+    if args.goal_tolerance > math.pi:
+        msg = (
+            f"--goal-tolerance {args.goal_tolerance:g} rad is more than half a turn: "
+            "the tolerance is in radians, not degrees"
+        )
+        raise ConfigError(msg)
+    if not (math.isfinite(args.goal_time) and args.goal_time >= 0):
+        msg = f"--goal-time must be a finite time >= 0 s, got {args.goal_time!r}"
+        raise ConfigError(msg)
     cfg = StreamConfig(
         overrun=args.overrun,
         max_lateness=args.max_lateness * 1e-3,
@@ -152,6 +195,9 @@ def _run(args: argparse.Namespace) -> int:
                 connect_timeout=args.timeout,
                 log_path=args.log,
                 on_ready=ready,
+                alarm_topic=args.alarm_topic or None,
+                goal_tolerance=args.goal_tolerance,
+                goal_time=args.goal_time,
             )
         except KeyboardInterrupt:
             st = holder.get("streamer")

@@ -6,7 +6,12 @@ Without rclpy, sloshlab still speaks to ROS 2 nodes on their wire protocol: a RO
 encapsulation ``00 01 00 00``), exactly what rmw_cyclonedds_cpp sends. The bytes are
 checked against rosbags' serializer in the tests.
 
-QoS: reliable, volatile, keep-last 10 -- ROS 2's default profile.
+QoS (:func:`stream_qos`): reliable and volatile as ROS 2's default profile, but with a
+history that cannot drop a command a 500 Hz stream sends: readers keep *all* samples until
+the listener takes them (a keep-last-10 reader history overwrites the oldest untaken
+sample once ten wait, e.g. while a loaded process' listener waits for the GIL); writers
+keep the last :data:`WRITER_DEPTH` (1 s at 500 Hz). History is not a requested-offered
+QoS, so ROS 2 peers with their default profile still match.
 
 The participant is created once per process (domain ``ROS_DOMAIN_ID``, default 0). When
 ``CYCLONEDDS_URI`` is unset, a loopback-only configuration (:func:`loopback_config`:
@@ -38,9 +43,13 @@ __all__ = [
     "CommandArraySubscriber",
     "JointStatePublisher",
     "JointStateSubscriber",
+    "StringPublisher",
+    "StringSubscriber",
     "dds_topic_name",
+    "latched_qos",
     "loopback_config",
     "participant",
+    "stream_qos",
     "types",
 ]
 
@@ -114,15 +123,44 @@ def participant() -> Any:
         return _PARTICIPANT
 
 
-def _qos() -> Any:
+#: Writer history of the stream topics: 1 s at 500 Hz, longer than any reader stall a
+#: stream survives (watchdog 0.1 s, goal time 0.6 s), and small enough (about 150 kB of
+#: JointState samples) to stay below Cyclone's writer-cache high watermark (500 kB), so a
+#: write never blocks the stream loop on a slow reader.
+WRITER_DEPTH = 500
+
+
+def stream_qos(role: str = "reader") -> Any:
+    """Return the QoS of the joint-state and command topics for a ``role`` endpoint.
+
+    Parameters
+    ----------
+    role : {"reader", "writer", "topic"}
+        Readers keep all samples until taken (none is overwritten while the listener
+        waits); writers and topics keep the last :data:`WRITER_DEPTH` samples.
+
+    Returns
+    -------
+    cyclonedds.core.Qos
+        Reliable (writes block at most 100 ms), volatile.
+    """
     from cyclonedds.core import Policy, Qos
     from cyclonedds.util import duration
 
+    history = (
+        Policy.History.KeepAll
+        if role == "reader"
+        else Policy.History.KeepLast(WRITER_DEPTH)
+    )
     return Qos(
         Policy.Reliability.Reliable(max_blocking_time=duration(milliseconds=100)),
-        Policy.History.KeepLast(10),
+        history,
         Policy.Durability.Volatile,
     )
+
+
+def _qos() -> Any:
+    return stream_qos("topic")
 
 
 def _time(stamp: float) -> Any:
@@ -156,7 +194,7 @@ class _Writer:
         self.topic = topic
         dp = participant()
         self._topic: Any = Topic(dp, dds_topic_name(topic), idl_type, qos=_qos())
-        self._writer: Any = DataWriter(dp, self._topic, qos=_qos())
+        self._writer: Any = DataWriter(dp, self._topic, qos=stream_qos("writer"))
 
     def wait_for_subscribers(self, n: int = 1, timeout: float = 5.0) -> None:
         """Block until ``n`` readers are matched (RosError after ``timeout`` [s])."""
@@ -237,32 +275,41 @@ class CommandArrayPublisher(_Writer):
 
 
 class _Reader(abc.ABC):
-    def __init__(self, topic: str, idl_type: Any) -> None:
+    def __init__(self, topic: str, idl_type: Any, qos: Any = None) -> None:
         from cyclonedds.core import Listener
         from cyclonedds.sub import DataReader
         from cyclonedds.topic import Topic
 
         self.topic = topic
         self.count = 0
+        self._closed = False  # before the reader exists: its listener may fire at once
         dp = participant()
-        self._topic: Any = Topic(dp, dds_topic_name(topic), idl_type, qos=_qos())
+        self._topic: Any = Topic(dp, dds_topic_name(topic), idl_type, qos=qos or _qos())
         listener = Listener(on_data_available=self._on_data)  # type: ignore[no-untyped-call]
-        self._reader: Any = DataReader(dp, self._topic, qos=_qos(), listener=listener)
-        self._closed = False
+        self._reader: Any = DataReader(
+            dp, self._topic, qos=qos or stream_qos("reader"), listener=listener
+        )
 
     def _on_data(self, reader: Any) -> None:
         if self._closed:
             return
+        reader = reader if reader is not None else getattr(self, "_reader", None)
+        if reader is None:  # still being created (historical data): taken after
+            return
         from cyclonedds.internal import InvalidSample
 
         rx = time.monotonic()
-        for sample in reader.take(N=100):
-            if isinstance(
-                sample, InvalidSample
-            ):  # a writer went away (dispose/unregister)
-                continue
-            self.count += 1
-            self._handle(sample, rx)
+        while True:  # until empty: a keep-all history may hold more than one batch
+            samples = reader.take(N=256)
+            if not samples:
+                return
+            for sample in samples:
+                if isinstance(
+                    sample, InvalidSample
+                ):  # a writer went away (dispose/unregister)
+                    continue
+                self.count += 1
+                self._handle(sample, rx)
 
     @abc.abstractmethod
     def _handle(self, sample: Any, rx: float) -> None:
@@ -360,3 +407,87 @@ class CommandArraySubscriber(_Reader):
     def latest_command(self) -> tuple[NDArray[np.float64], float] | None:
         """``(q, received)`` of the newest command, or None."""
         return self._latest
+
+
+@cache
+def _string_type() -> Any:
+    """``std_msgs/msg/String`` as rmw_cyclonedds names it (one unbounded string)."""
+    require("cyclonedds", extra="ros", purpose="sloshlab.execution.dds")
+    from cyclonedds.idl import make_idl_struct
+
+    return make_idl_struct("String_", "std_msgs::msg::dds_::String_", {"data": str})
+
+
+def latched_qos() -> Any:
+    """Return ROS 2's "latched" QoS: reliable, transient-local, keep-last 10.
+
+    A reader that joins later still receives the last ten messages (as a ROS 1 latched
+    topic), e.g. a driver's alarms raised before ``stream`` subscribed.
+    """
+    from cyclonedds.core import Policy, Qos
+    from cyclonedds.util import duration
+
+    return Qos(
+        Policy.Reliability.Reliable(max_blocking_time=duration(milliseconds=100)),
+        Policy.History.KeepLast(10),
+        Policy.Durability.TransientLocal,
+    )
+
+
+class StringPublisher:
+    """Publish ``std_msgs/msg/String`` on ``rt/<topic>`` with :func:`latched_qos`.
+
+    Parameters
+    ----------
+    topic : str
+        ROS 2 topic, e.g. ``/comau_smart_six/alarms``.
+    """
+
+    def __init__(self, topic: str) -> None:
+        from cyclonedds.pub import DataWriter
+        from cyclonedds.topic import Topic
+
+        self.topic = topic
+        dp = participant()
+        self._topic: Any = Topic(
+            dp, dds_topic_name(topic), _string_type(), qos=latched_qos()
+        )
+        self._writer: Any = DataWriter(dp, self._topic, qos=latched_qos())
+
+    def publish(self, text: str) -> None:
+        """Publish one message."""
+        self._writer.write(_string_type()(data=str(text)))
+
+    def close(self) -> None:
+        """Delete the writer."""
+        self._writer = None
+        self._topic = None
+
+
+class StringSubscriber(_Reader):
+    """Subscribe to ``std_msgs/msg/String`` on ``rt/<topic>`` (:func:`latched_qos`).
+
+    Parameters
+    ----------
+    topic : str
+    callback : callable, optional
+        ``callback(text, received)`` in Cyclone's listener thread (``received``:
+        ``time.monotonic()`` [s]).
+    """
+
+    def __init__(
+        self,
+        topic: str,
+        *,
+        callback: Callable[[str, float], None] | None = None,
+    ) -> None:
+        self.callback = callback
+        super().__init__(topic, _string_type(), latched_qos())
+        # transient-local samples may arrive while the reader is being created, when
+        # the listener cannot take them yet: take what is there now
+        self._on_data(self._reader)
+
+    def _handle(self, sample: Any, rx: float) -> None:
+        cb = self.callback
+        if cb is not None:
+            cb(str(sample.data), rx)

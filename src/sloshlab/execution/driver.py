@@ -246,6 +246,8 @@ class SimulatedDriver:
             self.target = self.q.copy()
             self.target_velocity = np.zeros(6)
             return self.q.copy()
+        if self.fault:  # a latched fault: commands still in the lag line are void
+            self._delayed.clear()
         while self._delayed and self._delayed[0][0] <= self.time + 1e-12:
             _, qd = self._delayed.pop(0)
             self._accept(qd, qd)

@@ -9,7 +9,8 @@ transport and runs it at 500 Hz on an absolute-deadline schedule:
   ``/NAME/commands`` and states go to ``/joint_states`` -- the ForwardCommandController
   and joint_state_broadcaster pair of the thesis' Gazebo set-up (§3.1.4).
 
-Alarms go to ``alarm_topic`` (std_msgs/String, latched; ROS 1 only) and to the log.
+Alarms go to ``alarm_topic`` (std_msgs/String, latched: on DDS transient-local) and to
+the log.
 """
 
 from __future__ import annotations
@@ -114,8 +115,13 @@ def run_driver_node(
             rospy.logwarn("driver alarm: %s", text)
     else:
         from sloshlab.execution import dds as tr  # type: ignore[no-redef]
+        from sloshlab.execution.dds import StringPublisher
+
+        dds_alarm_pub = StringPublisher(alarm_topic)
+        closers.append(dds_alarm_pub)
 
         def publish_alarm(text: str) -> None:
+            dds_alarm_pub.publish(text)
             print(f"driver alarm: {text}", file=sys.stderr, flush=True)
 
     sub: Any
@@ -199,6 +205,7 @@ def run_driver_node(
             pub.close()
             if alarm_pub is not None:
                 alarm_pub.unregister()
-            for c in closers:
-                c.unregister()  # type: ignore[attr-defined]
+            for c in closers:  # rospy subscribers unregister, DDS writers close
+                end_it = getattr(c, "unregister", None) or getattr(c, "close")  # noqa: B009
+                end_it()
     return drv

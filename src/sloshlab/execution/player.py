@@ -16,6 +16,7 @@ watchdog; on ROS 1 also a master monitor). Backends:
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -25,6 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from sloshlab.errors import ConfigError
 from sloshlab.execution.core import validate_trajectory
 from sloshlab.execution.endpoints import BACKENDS, open_endpoints, transport_module
 from sloshlab.execution.streamer import StreamConfig, Streamer, StreamResult
@@ -52,7 +54,7 @@ class PlayResult:
     final_error : ndarray, shape (6,), or None
         Final |measured - commanded| per joint [rad].
     alarms : tuple of str
-        Driver alarms received while streaming (ROS 1 driver mode).
+        Driver alarms received while streaming (driver mode, ROS 1 and DDS).
     """
 
     result: StreamResult
@@ -129,7 +131,8 @@ def stream_joint_csv(
         How long after the last sample the arm may take to get there [s] (0.6 s, the
         Comau driver's goal_time).
     alarm_topic : str or None
-        ROS 1 driver mode: std_msgs/String alarms of the driver; any alarm during the
+        Driver mode (ROS 1, and DDS where the simulated driver publishes them
+        transient-local): std_msgs/String alarms of the driver; any alarm during the
         stream aborts it (the driver is braking) and fails the run.
 
     Raises
@@ -139,6 +142,12 @@ def stream_joint_csv(
     from sloshlab.robots import get_robot
     from sloshlab.trajectory.io import read_joint_csv
 
+    if not (math.isfinite(goal_tolerance) and 0 < goal_tolerance <= math.pi):
+        msg = f"goal_tolerance must be an angle in (0, pi] rad, got {goal_tolerance!r}"
+        raise ConfigError(msg)
+    if not (math.isfinite(goal_time) and goal_time >= 0):
+        msg = f"goal_time must be a finite time >= 0 s, got {goal_time!r}"
+        raise ConfigError(msg)
     robot = get_robot(robot_name)
     traj_in = read_joint_csv(path, q_offset=q_offset, unwrap=unwrap, robot=robot)
     sink, source, health, closers = open_endpoints(
@@ -168,6 +177,14 @@ def stream_joint_csv(
                 alarm_sub.unregister()
 
         closers.append(_Unsub())
+    elif backend == "dds" and controller is None and alarm_topic:
+        from sloshlab.execution import dds
+
+        closers.append(
+            dds.StringSubscriber(
+                alarm_topic, callback=lambda text, rx: alarms.append((rx, text))
+            )
+        )
     try:
         state = source.wait_for_state(connect_timeout)
         q_now = state.ordered(robot.joint_names)

@@ -12,7 +12,9 @@ Both stream through :class:`~sloshlab.execution.streamer.Streamer` (500 Hz, safe
 watchdog, master monitor), publish feedback at ``feedback_rate``, honour cancel by
 decelerating to rest, and preempt an active goal when a new one arrives (the old one is
 brought to rest and aborted with "preempted by a new goal"; the new one is then
-validated against the state the arm stopped in).
+validated against the state the arm stopped in). One goal at a time: if the preempted
+goal is not at rest within :attr:`_ExecServer.preempt_wait` (10 s), the new goal is
+rejected, never streamed alongside it.
 
 Clients (:func:`send_fjt_goal`, :func:`send_ee_goal`) guard against actionlib's
 start-up race (wait for the server, for the goal subscriber and for a status message).
@@ -152,6 +154,7 @@ class _ExecServer(abc.ABC):
             degrees=degrees,
         )
         self._lock = threading.Lock()
+        self._admit_lock = threading.Lock()  # one goal admitted at a time
         self._active: _ActiveGoal | None = None
         self.last_outcome: GoalOutcome | None = None
         self.n_goals = 0
@@ -183,6 +186,9 @@ class _ExecServer(abc.ABC):
     goal_codes: GoalCodes = FJT_CODES
     #: Rejection code for a goal that cannot be prepared (no recent joint state, ...).
     invalid_code: int = jtc.INVALID_GOAL
+    #: How long a new goal waits for the preempted one to come to rest [s]; if it is
+    #: still running then, the new goal is rejected (as the DDS servers do).
+    preempt_wait: float = 10.0
 
     # -- goal handling
     def _current_state(self) -> NDArray[np.float64] | str:
@@ -199,11 +205,32 @@ class _ExecServer(abc.ABC):
         return q
 
     def _goal_cb(self, gh: Any) -> None:
+        # actionlib calls this with its server lock held, and the running goal needs that
+        # lock to report its end (set_aborted): waiting here for the preempted goal would
+        # always last the whole preempt_wait. The goal stays PENDING while a thread of
+        # ours waits; goals are admitted one at a time.
+        threading.Thread(
+            target=self._admit, args=(gh,), daemon=True, name="sloshlab-action-admit"
+        ).start()
+
+    def _admit(self, gh: Any) -> None:
+        with self._admit_lock:
+            self._admit_one(gh)
+
+    def _admit_one(self, gh: Any) -> None:
         with self._lock:
             active = self._active
         if active is not None:
             active.request("abort", "preempted by a new goal")
-            active.thread.join(timeout=10.0)
+            active.thread.join(timeout=self.preempt_wait)
+            if active.thread.is_alive():  # never two goals streaming to one driver
+                self.n_goals += 1
+                text = (
+                    f"the running goal did not come to rest within {self.preempt_wait:g} s "
+                    "of its preemption; one goal at a time"
+                )
+                gh.set_rejected(self.result(self.invalid_code, text, 0.0), text)
+                return
         self.n_goals += 1
         q_now = self._current_state()
         if isinstance(q_now, str):
