@@ -98,6 +98,7 @@ def test_verdict_refuses_a_nan_measurement(
         verdict(result, tray, 1, measured_peak=0.004, measured_u=-1e-4, rows=[])
     v = verdict(result, tray, 1, measured_peak=0.0046, measured_u=0.0003, rows=[])
     assert v["within_limit"] and not v["within_limit_with_u"]  # 4.6 + 0.6 > 5 mm
+    assert v["reference_within_limit"] is None  # no campaign rows given
     with pytest.raises(ConfigError, match="out of range"):
         write_verification_campaign(
             Path("unused"), result, tray, "smartsix", container=2
@@ -151,6 +152,7 @@ def test_optimize_verify_end_to_end(tmp_path: Path) -> None:
     truth = v["achieved"]["multimode"]["peak_pred_mm"]
     assert abs(v["measured_peak_mm"] - truth) < 0.35 * truth
     assert v["measurement_rms_mm"] < 3.0
+    assert v["reference_within_limit"] == (truth <= 10.0)
     assert (out / "verify" / "campaign.yaml").is_file()
     assert (out / "verify" / "results.csv").is_file()
     assert "Virtual experiment" in (out / "report.md").read_text()

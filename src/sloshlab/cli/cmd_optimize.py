@@ -340,7 +340,8 @@ def _run(args: argparse.Namespace) -> int:
             f"virtual experiment, container {v['container']}: measured peak "
             f"{v['measured_peak_mm']:.2f} +- {v['eta_u_mm']:.2f} mm, {verdict} eta_lim "
             f"{v['eta_lim_mm']:.2f} mm (predicted {v['predicted_mm'][opts.model]:.2f} "
-            f"mm with {opts.model})"
+            f"mm with {opts.model}; the filmed liquid, multimode from the achieved "
+            f"joints, is {'within' if v['reference_within_limit'] else 'ABOVE'} it)"
         )
         if not v["within_limit"]:
             return 3
@@ -417,6 +418,8 @@ def _sweep(
         return robustness_sweep(result, path, tray, ranges)
     from sloshlab.campaign.run import dask_client
 
+    # the cluster's start/stop chatter (INFO) is not this command's output
+    logging.getLogger("distributed").setLevel(logging.WARNING)
     with stop_signals():  # Ctrl-C / SIGTERM: the finally closes the cluster
         client = dask_client(args.workers, args.scheduler)
         try:
@@ -520,7 +523,8 @@ def _rewrite(out: Any, summary: dict[str, Any]) -> None:
     lines += [
         "",
         f"Measured peak within eta_lim: {v['within_limit']}; with 2 eta_u: "
-        f"{v['within_limit_with_u']}.",
+        f"{v['within_limit_with_u']}. The filmed liquid (multimode from the achieved "
+        f"joints) within eta_lim: {v['reference_within_limit']}.",
         "",
     ]
     with (d / "report.md").open("a", encoding="utf-8") as f:

@@ -194,7 +194,8 @@ def verdict(
     dict
         ``container``, ``eta_lim_mm``, ``measured_peak_mm``, ``eta_u_mm``,
         ``within_limit`` (measured peak <= eta_lim), ``within_limit_with_u``
-        (peak + 2 eta_u <= eta_lim), ``predicted_mm`` (the optimiser's prediction of this
+        (peak + 2 eta_u <= eta_lim), ``reference_within_limit`` (the filmed liquid, the
+        multimode prediction from the achieved joints, <= eta_lim), ``predicted_mm`` (the optimiser's prediction of this
         container per model), ``achieved`` (per model: the prediction from the
         simulated arm's achieved joints and its error against the measurement, E %),
         ``measurement_rms_mm`` (measured vs rendered liquid).
@@ -238,6 +239,10 @@ def verdict(
         },
         "achieved": achieved,
     }
+    ref = achieved.get(REFERENCE_MODEL, {}).get("peak_pred_mm")
+    # the rendered liquid itself (the reference from the achieved joints) vs the limit:
+    # tells the arm's execution apart from the vision's measurement error
+    out["reference_within_limit"] = None if ref is None else ref <= lim * 1e3
     if film is not None and film.get("measurement_rms_m") is not None:
         out["measurement_rms_mm"] = float(film["measurement_rms_m"]) * 1e3
         out["sync_error_s"] = _num(film.get("sync_error_s"))
