@@ -149,9 +149,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     p.add_argument(
         "--shape",
         default="optimise",
-        choices=["optimise", "trapezoidal", "fixed", "freeform"],
+        choices=["optimise", "trapezoidal", "fixed", "freeform", "ocp"],
         help="FIR law shape: searched ratios, the thesis' T/2,T/4,T/4, --ratios, or "
-        "freeform (searched ratios refined with 6 free speed bins; about 3x the cost)",
+        "freeform (searched ratios refined with 6 free speed bins; about 3x the cost); "
+        "ocp: optimal control of s_dot^2 on --ocp-knots knots (SLSQP), with the "
+        "rigid-body bound of the path",
+    )
+    p.add_argument(
+        "--ocp-knots", type=int, default=40, help="--shape ocp: path segments (40)"
+    )
+    p.add_argument(
+        "--ocp-iterations", type=int, default=30, help="--shape ocp: SLSQP budget (30)"
+    )
+    p.add_argument(
+        "--ocp-warm-fir",
+        action="store_true",
+        help="--shape ocp: also warm-start from the FIR ratio optimum",
     )
     p.add_argument("--ratios", default="0.5,0.5", help="r2,r3 for --shape fixed")
     p.add_argument("--exp-filter", action="store_true", help="exponential filter on s")
@@ -272,6 +285,9 @@ def _run(args: argparse.Namespace) -> int:
         exp_filter=args.exp_filter,
         robust=ranges if args.robust else None,
         settle=args.settle_s,
+        ocp_knots=args.ocp_knots,
+        ocp_iterations=args.ocp_iterations,
+        ocp_warm_fir=args.ocp_warm_fir,
     )
     if (args.path is None) == (args.family is None):
         msg = "give the path file or --family NAME KEY=VALUE ..., one of the two"

@@ -10,6 +10,7 @@ import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
 
+from sloshlab.design.ocp import KnotLaw
 from sloshlab.design.optimize import DesignOptions, DesignPath, DesignResult
 from sloshlab.joint_trajectory import JointTrajectory
 from sloshlab.robots.model import RobotModel
@@ -166,23 +167,29 @@ def write_outputs(
             }
         )
     base = result.baseline
+    cand = result.candidate
+    law: dict[str, Any]
+    if isinstance(cand, KnotLaw):
+        law = {
+            "shape": opts.shape,
+            "ocp_knots_s": list(cand.knots),
+            "ocp_sdot_squared_1_s2": list(cand.b),
+        }
+    else:
+        law = {
+            "fir_durations_s": list(cand.durations),
+            "exp_filter_omega_rad_s": cand.filter_omega,
+            "exp_filter_zeta": cand.filter_zeta if cand.filter_omega else None,
+            "shape": opts.shape,
+            "speed_steps": None if cand.steps is None else list(cand.steps),
+        }
     summary: dict[str, Any] = {
         "duration_s": result.duration,
         "model": opts.model,
         "check_models": list(opts.check_models),
         "margin_mm": opts.margin * 1e3,
         "containers": containers,
-        "law": {
-            "fir_durations_s": list(result.candidate.durations),
-            "exp_filter_omega_rad_s": result.candidate.filter_omega,
-            "exp_filter_zeta": result.candidate.filter_zeta
-            if result.candidate.filter_omega
-            else None,
-            "shape": opts.shape,
-            "speed_steps": None
-            if result.candidate.steps is None
-            else list(result.candidate.steps),
-        },
+        "law": law,
         "kinematics": {
             "speed_ratio": result.evaluation.speed_ratio,
             "accel_ratio": result.evaluation.accel_ratio,
@@ -194,6 +201,7 @@ def write_outputs(
         },
         "unshaped_duration_s": None if base is None else base[1].duration,
         "kinematic_bound_s": result.kinematic_bound,
+        "rigid_body_bound_s": result.rigid_body_bound,
         "n_evaluations": result.n_evaluations,
         "wall_time_s": result.wall_time,
         "robust_in_constraint": opts.robust is not None,
@@ -226,6 +234,11 @@ def _report(s: dict[str, Any]) -> str:
     lines.append(
         f"* kinematic bound of the law family (joint limits only): {s['kinematic_bound_s']:.3f} s (optimum is {100 * (dur / s['kinematic_bound_s'] - 1):.1f} % above)"
     )
+    if s.get("rigid_body_bound_s") is not None:
+        rb = s["rigid_body_bound_s"]
+        lines.append(
+            f"* rigid-body bound of this path (time-optimal free-form law, joint limits only): {rb:.3f} s (optimum is {100 * (dur / rb - 1):.1f} % above)"
+        )
     refs = s.get("references", {})
     if "compare" in refs:
         c = refs["compare"]
