@@ -22,6 +22,7 @@ def test_joint_move_endpoints_and_derivatives(
     mv = joint_move(qs, qe, 2.0, law=law)
     np.testing.assert_allclose(mv.q[0], qs, rtol=0, atol=1e-12)
     np.testing.assert_allclose(mv.q[-1], qe, rtol=0, atol=1e-12)
+    assert mv.qd is not None
     assert np.abs(mv.qd[0]).max() == 0 and np.abs(mv.qd[-1]).max() < 1e-9
     assert mv.duration == pytest.approx(2.0, abs=0.002 * 5)
     # q(k) = q_start + s(k) (q_end - q_start): every joint follows the same normalised law
