@@ -14,7 +14,7 @@ import re
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from sloshlab.errors import ConfigError
@@ -23,6 +23,8 @@ from sloshlab.trajectory.io import write_joint_csv
 
 TOKEN = st.from_regex(r"[A-Za-z_][A-Za-z0-9_]{0,6}", fullmatch=True)
 NAME = st.lists(TOKEN, min_size=1, max_size=4).map("/".join)
+#: input generation is slow on a loaded machine; the laws need no deadline
+LOADED = settings(deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 @pytest.fixture(autouse=True)
@@ -47,6 +49,7 @@ def test_expansion_follows_the_ros_rules():
         names.expand("~/x")
 
 
+@LOADED
 @given(ns=NAME, name=NAME)
 def test_relative_names_live_in_the_namespace_absolute_ones_do_not(ns, name):
     assert names.resolve(name, namespace="/" + ns) == f"/{ns}/{name}"
@@ -54,6 +57,7 @@ def test_relative_names_live_in_the_namespace_absolute_ones_do_not(ns, name):
     assert names.resolve(name, namespace="/") == "/" + name
 
 
+@LOADED
 @given(ns=NAME, name=NAME, target=NAME)
 def test_a_remap_matches_the_expanded_name(ns, name, target):
     # the rule written relative or absolute matches the same name; its target is
