@@ -44,7 +44,15 @@ def main() -> None:
     ap.add_argument(
         "--repeat", type=int, default=2, help="repetitions (best is reported)"
     )
+    ap.add_argument(
+        "--method",
+        action="append",
+        choices=("plane", "model", "thesis"),
+        default=None,
+        help="measurement method(s) to time (repeatable; default plane and model)",
+    )
     args = ap.parse_args()
+    methods = args.method or ["plane", "model"]
 
     from sloshlab.vision.measure import measure_experiment
     from sloshlab.vision.synthetic import default_rig, write_synthetic_experiment
@@ -68,38 +76,41 @@ def main() -> None:
             f"generated 2 x {args.duration:.0f} s 1920x1080@60 in {t_gen:.1f} s "
             f"({mbps:.0f} Mbit/s per stream)"
         )
-        best_dec = best_e2e = cpu_dec = cpu_e2e = float("inf")
+        best_dec = cpu_dec = float("inf")
+        best_e2e = dict.fromkeys(methods, float("inf"))
+        cpu_e2e = dict.fromkeys(methods, float("inf"))
         n = 0
+        last = {}
         for _ in range(args.repeat):
             t0, c0 = time.perf_counter(), time.process_time()
             n = _decode_only(d / "left.mp4") + _decode_only(d / "right.mp4")
             best_dec = min(best_dec, time.perf_counter() - t0)
             cpu_dec = min(cpu_dec, time.process_time() - c0)
-            t0, c0 = time.perf_counter(), time.process_time()
-            m = measure_experiment(d)
-            best_e2e = min(best_e2e, time.perf_counter() - t0)
-            cpu_e2e = min(cpu_e2e, time.process_time() - c0)
+            for method in methods:
+                t0, c0 = time.perf_counter(), time.process_time()
+                # the first renderer writes linear values and a plane surface
+                last[method] = measure_experiment(
+                    d, method=method, shape="plane", transfer="linear"
+                )
+                best_e2e[method] = min(best_e2e[method], time.perf_counter() - t0)
+                cpu_e2e[method] = min(cpu_e2e[method], time.process_time() - c0)
         print(f"frames: {n} ({n // 2} per stream); best of {args.repeat} runs")
         print(
             f"pure decode : wall {best_dec:6.2f} s = {n / best_dec:6.1f} frames/s, "
             f"CPU {cpu_dec:6.2f} s"
         )
-        print(
-            f"end to end  : wall {best_e2e:6.2f} s = {n / best_e2e:6.1f} frames/s, "
-            f"CPU {cpu_e2e:6.2f} s"
-        )
-        print(
-            f"ratio e2e/decode: wall {best_e2e / best_dec:.2f}, CPU {cpu_e2e / cpu_dec:.2f} "
-            "(target <= 1.25)"
-        )
-        print(
-            f"end-to-end rate {n / best_e2e:.1f} frames/s over both streams, which are "
-            "processed one after the other (target >= 100)"
-        )
-        print(
-            f"measured {m.t.size} samples, max eta {m.peak_eta() * 1e3:.2f} mm "
-            f"(unflagged frames), outliers {m.outliers}"
-        )
+        for method in methods:
+            w, c, m = best_e2e[method], cpu_e2e[method], last[method]
+            print(
+                f"end to end ({method}): wall {w:6.2f} s = {n / w:6.1f} frames/s, "
+                f"CPU {c:6.2f} s; ratio e2e/decode: wall {w / best_dec:.2f}, CPU "
+                f"{c / cpu_dec:.2f} (target <= 1.25, >= 100 frames/s over both "
+                "streams, processed one after the other)"
+            )
+            print(
+                f"  measured {m.t.size} samples, max eta {m.peak_eta() * 1e3:.2f} mm "
+                f"(unflagged frames), outliers {m.outliers}"
+            )
 
 
 if __name__ == "__main__":

@@ -20,7 +20,8 @@ CALIB = "calibration/gopro_intrinsics_and_aruco_poses.json"
 @pytest.fixture(scope="session")
 def lab_calibration(matrix_dir: Path) -> dict[str, Any]:
     """The lab's GoPro intrinsics and ArUco poses (JSON extract of the MATLAB files)."""
-    return json.loads((matrix_dir / CALIB).read_text())
+    data: dict[str, Any] = json.loads((matrix_dir / CALIB).read_text())
+    return data
 
 
 @pytest.fixture(scope="session")
@@ -92,3 +93,13 @@ def measured(experiment: Any) -> Any:
     from sloshlab.vision.measure import measure_experiment
 
     return measure_experiment(experiment.directory)
+
+
+@pytest.fixture(scope="session")
+def gen2_nominal(tmp_path_factory: pytest.TempPathFactory) -> Any:
+    """Generator 2's nominal 640x360 take (2 s, seed 3): curved Bessel surface, sRGB."""
+    from sloshlab.vision.synthetic2 import render_experiment
+
+    return render_experiment(
+        tmp_path_factory.mktemp("gen2") / "nominal", duration=2.0, seed=3
+    )

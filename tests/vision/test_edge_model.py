@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -150,8 +152,26 @@ def test_edge_points_lie_on_the_plane_for_rays_with_the_edge_path(
     assert np.hypot(p[0], p[1]) <= R + 1e-9
 
 
-def test_fit_with_the_edge_depth_recovers_a_tilted_plane() -> None:
-    """Edge rays built for ``tau`` give back the plane; the wall back-projection does not."""
+XI = 1.8412  # first zero of J1' (the thesis' first antisymmetric mode)
+
+
+def _surface(shape: str, coef: np.ndarray, x: float, y: float) -> float:
+    """Plane, or the first antisymmetric Bessel mode with the same wall contact line."""
+    from scipy.special import j1
+
+    c, a, b = coef
+    if shape == "plane":
+        return float(c + a * x + b * y)
+    r = np.hypot(x, y)
+    amp, th0 = R * np.hypot(a, b), np.arctan2(b, a)
+    return float(c + amp * j1(XI * r / R) / j1(XI) * np.cos(np.arctan2(y, x) - th0))
+
+
+@pytest.mark.parametrize("shape", ["plane", "bessel"])
+def test_fit_with_the_edge_depth_recovers_the_surface(
+    shape: Literal["plane", "bessel"],
+) -> None:
+    """Edge rays built for ``tau`` give the surface back; the back-projection does not."""
     from sloshlab.vision.surface import fit_planes, peak_from_planes
 
     tau = 2e-3
@@ -159,38 +179,35 @@ def test_fit_with_the_edge_depth_recovers_a_tilted_plane() -> None:
     rng = np.random.default_rng(4)
     cams = []
     for o in (np.array([-0.2, -0.2, H0 + 0.045]), np.array([0.2, -0.2, H0 + 0.045])):
-        # far-wall points of the liquid-side edge: a point on the plane, tau back along
-        # the ray from the far wall (built from the geometry, not from the code)
+        # far-wall edge rays: the point tau back along the ray from the wall point is on
+        # the surface (built from the geometry by bisection, not from the code)
         ang = np.linspace(0, 2 * np.pi, 400, endpoint=False)
-        wall = np.stack([R * np.cos(ang), R * np.sin(ang)], axis=1)
         dirs = []
-        for w in wall:
-            # bisection on the wall height z: the point tau before (x, y, z) is on the plane
+        for w in np.stack([R * np.cos(ang), R * np.sin(ang)], axis=1):
             zlo, zhi = H0 - 0.03, H0 + 0.03
             for _ in range(50):
                 z = 0.5 * (zlo + zhi)
                 p = np.array([w[0], w[1], z])
-                u = (p - o) / np.linalg.norm(p - o)
-                q = p - tau * u
-                g = q[2] - (coef[0] + coef[1] * q[0] + coef[2] * q[1])
+                q = p - tau * (p - o) / np.linalg.norm(p - o)
+                g = q[2] - _surface(shape, coef, q[0], q[1])
                 zlo, zhi = (z, zhi) if g < 0 else (zlo, z)
             d = p - o
             # keep far-wall edges: the ray crosses the cylinder before p, and where it
-            # enters the cylinder it is above the plane (its liquid path ends at p)
+            # enters the cylinder it is above the surface (its liquid path ends at p)
             t = np.linspace(0.0, 0.999, 400)
             pts = o + t[:, None] * d
             ins = np.hypot(pts[:, 0], pts[:, 1]) < R
             if ins.any():
-                q = pts[np.argmax(ins)]
-                if q[2] > coef[0] + coef[1] * q[0] + coef[2] * q[1]:
+                e = pts[np.argmax(ins)]
+                if e[2] > _surface(shape, coef, e[0], e[1]):
                     dirs.append(d + rng.normal(0.0, 1e-7, 3))
         cams.append((o, np.array(dirs)[None]))
     rest = (H0, 0.0, 0.0)
-    fit = fit_planes(cams, R, init=rest, depth=[tau, tau], max_offset=0.95)
-    np.testing.assert_allclose(fit.coef[0], coef, atol=2e-5)
+    fit = fit_planes(cams, R, init=rest, depth=[tau, tau], max_offset=0.95, shape=shape)
+    np.testing.assert_allclose(fit.coef[0], coef, atol=3e-5)
     eta = peak_from_planes(fit.coef, np.array(rest), R)[0][0]
     true_eta = R * np.hypot(coef[1], coef[2])
     assert abs(eta - true_eta) < 0.005 * true_eta
     old = fit_planes(cams, R, init=rest, max_offset=0.95)
     eta_old = peak_from_planes(old.coef, np.array(rest), R)[0][0]
-    assert eta_old < 0.99 * true_eta  # the back-projection reads the peak low
+    assert abs(eta_old - true_eta) > 0.01 * true_eta  # the back-projection is biased
