@@ -21,6 +21,7 @@ BASE = {
     "_fastmath",
     "_plausible",
     "joint_trajectory",
+    "tables",
     "data",
     "__init__",
 }

@@ -264,13 +264,13 @@ def _assert_names_a_bad_line(
     msg = str(err)
     assert str(path) in msg, msg
     if empty:
-        assert (
-            "empty" in msg or "no data rows" in msg or "two or more data rows" in msg
-        ), msg
+        assert "empty" in msg or "no data rows" in msg or "too few data rows" in msg, (
+            msg
+        )
         return
     named = {int(x) for x in re.findall(r"\b(?:row|line) (\d+)", msg)}
     if 0 in bad and not named:  # no data row at all
-        assert "no data rows" in msg or "two or more data rows" in msg, msg
+        assert "no data rows" in msg or "too few data rows" in msg, msg
         return
     assert named & bad, f"{msg!r} names {named}, expected one of {sorted(bad)}"
 

@@ -7,8 +7,6 @@ changed. Files in mm or m are converted at this edge, by the unit in the column 
 
 from __future__ import annotations
 
-import csv
-import math
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,6 +16,7 @@ import numpy.typing as npt
 from numpy.typing import NDArray
 
 from sloshlab.errors import ConfigError, DataFileError, ShapeError
+from sloshlab.tables import read_table, write_table
 
 __all__ = [
     "MAX_PLAUSIBLE_ETA",
@@ -354,56 +353,6 @@ def _parse_header(
     raise DataFileError(msg)
 
 
-def _read_rows(path: Path) -> tuple[list[list[str]], list[int]]:
-    """Return the non-blank rows and their line numbers in the file (1-based)."""
-    rows: list[list[str]] = []
-    lines: list[int] = []
-    try:
-        with path.open(newline="") as fh:
-            reader = csv.reader(fh)
-            for row in reader:
-                if row and any(c.strip() for c in row):
-                    rows.append(row)
-                    lines.append(reader.line_num)
-    except (OSError, UnicodeDecodeError, csv.Error) as err:
-        why = err.strerror if isinstance(err, OSError) else str(err)
-        msg = f"cannot read {path}: {why or err}"
-        raise DataFileError(msg) from err
-    if len(rows) < 3:
-        msg = f"{path}: expected a header and two or more data rows, got {len(rows)}"
-        raise DataFileError(msg)
-    n = len(rows[0])
-    for row, line in zip(rows[1:], lines[1:], strict=True):
-        if len(row) != n:
-            msg = (
-                f"{path}, line {line}: {len(row)} fields, but the header (line "
-                f"{lines[0]}) has {n}; a missing value is an empty field, not a "
-                "missing one (truncated line or wrong separator?)"
-            )
-            raise DataFileError(msg)
-    return rows, lines
-
-
-def _column(
-    rows: list[list[str]], col: int, path: Path, what: str, lines: list[int]
-) -> NDArray[np.float64]:
-    out = np.empty(len(rows) - 1)
-    for k, row in enumerate(rows[1:]):
-        cell = row[col].strip()
-        if cell == "" or cell.lower() == "nan":
-            out[k] = math.nan
-            continue
-        try:
-            out[k] = float(cell)
-        except ValueError as err:
-            msg = (
-                f"{path}, line {lines[k + 1]}, column {rows[0][col]!r}: {what} {cell!r} "
-                "is not a number"
-            )
-            raise DataFileError(msg) from err
-    return out
-
-
 def _read_all(
     path: str | Path,
     *,
@@ -415,12 +364,16 @@ def _read_all(
     if fps is not None and not fps > 0:
         msg = f"fps must be > 0 Hz, got {fps}"
         raise ConfigError(msg)
-    rows, lines = _read_rows(path)
-    frame_col, time_col, heights = _parse_header(rows[0], path, lines[0])
+    table = read_table(
+        path, sep=",", header="required", skip_empty_rows=True, min_rows=2
+    )
+    header = list(table.header or ())
+    lines = [table.first_line, *table.lines.tolist()]  # the header's, then the rows'
+    frame_col, time_col, heights = _parse_header(header, path, lines[0])
     use_frame = frame_col is not None and (fps is not None or time_col is None)
     tcol = frame_col if use_frame else time_col
     assert tcol is not None
-    t_raw = _column(rows, tcol, path, "time", lines)
+    t_raw = table.column(tcol, what="time", missing=True)
     if use_frame:
         t_raw = t_raw / (60.0 if fps is None else fps)  # 60: the lab cameras' nominal
     bad_t = np.flatnonzero(~np.isfinite(t_raw))
@@ -445,7 +398,7 @@ def _read_all(
         raise DataFileError(msg)
     out = []
     for col, model, scale in heights:
-        eta = _column(rows, col, path, "height", lines)
+        eta = table.column(col, what="height", missing=True)
         with np.errstate(invalid="ignore"):
             too_big = np.flatnonzero(
                 np.isinf(eta) | (np.abs(eta * scale) > MAX_PLAUSIBLE_ETA)
@@ -453,7 +406,7 @@ def _read_all(
         if too_big.size:
             k = int(too_big[0])
             msg = (
-                f"{path}, line {lines[k + 1]}, column {rows[0][col]!r}: |eta| = "
+                f"{path}, line {lines[k + 1]}, column {header[col]!r}: |eta| = "
                 f"{abs(eta[k] * scale):.4g} m is above the plausible {MAX_PLAUSIBLE_ETA} m"
                 + ("" if np.isinf(eta[k]) else "; are the values in mm but labelled m?")
             )
@@ -468,12 +421,12 @@ def _read_all(
         ):
             k = int(missing[0])
             msg = (
-                f"{path}, line {lines[k + 1]}, column {rows[0][col]!r}: the height is "
+                f"{path}, line {lines[k + 1]}, column {header[col]!r}: the height is "
                 f"missing or NaN ({missing.size} non-finite sample(s)); read with "
                 "repair=True to interpolate short holes"
             )
             raise DataFileError(msg)
-        label = f"{path}" if model is None else f"{path} column {rows[0][col]!r}"
+        label = f"{path}" if model is None else f"{path} column {header[col]!r}"
         if model is not None and len(heights) > 1 and np.isnan(eta).all():
             # `sloshlab predict --model all` writes a model that failed as an empty column
             warnings.warn(f"{label} is empty (the model failed); skipped", stacklevel=3)
@@ -495,7 +448,7 @@ def _read_all(
         peak = float(np.max(np.abs(series.eta)))
         if peak > MAX_PLAUSIBLE_ETA:
             msg = (
-                f"{path}: |eta| reaches {peak:.4g} m in column {rows[0][col]!r}, above "
+                f"{path}: |eta| reaches {peak:.4g} m in column {header[col]!r}, above "
                 f"the plausible {MAX_PLAUSIBLE_ETA} m; are the values in mm but "
                 "labelled m?"
             )
@@ -585,11 +538,7 @@ def write_series_csv(path: str | Path, series: Series) -> Path:
     Path
         The file written.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    data = np.column_stack([series.t, series.eta])
-    np.savetxt(path, data, delimiter=",", header="t_s,eta_m", comments="", fmt="%.9g")
-    return path
+    return write_table(path, {"t_s": series.t, "eta_m": series.eta})
 
 
 def check_unit_consistency(

@@ -32,6 +32,7 @@ from sloshlab.analysis.compare import (
 from sloshlab.analysis.series import Series, read_series_csv
 from sloshlab.errors import ConfigError, DataFileError, SloshlabError
 from sloshlab.robots.comau import get_robot as _get_robot
+from sloshlab.tables import read_table
 
 __all__ = [
     "LAB_DELTA_FRAMES",
@@ -154,12 +155,8 @@ def motion_span_from_ee_csv(path: str | Path) -> tuple[float, float]:
         Unreadable file, fewer than 8 columns, or no motion at all.
     """
     path = Path(path)
-    try:
-        data = np.loadtxt(path, delimiter=";", ndmin=2)
-    except (OSError, ValueError) as err:
-        msg = f"cannot read the EE motion {path}: {err}"
-        raise DataFileError(msg) from err
-    if data.shape[1] < 8 or data.shape[0] < 2:
+    data = read_table(path, sep=";", header="none", min_rows=2).numbers()
+    if data.shape[1] < 8:
         msg = f"{path}: expected ';'-separated t,x,y,z,qx,qy,qz,qw, got {data.shape}"
         raise DataFileError(msg)
     pose = data[:, 1:8]
@@ -182,6 +179,7 @@ def validate(
     patterns: Sequence[str] = (),
     radius: float = 0.049,
     fill_height: float = 0.08,
+    robot: str = "smartsix",
     q0: Sequence[float] = LAB_Q0_2024,
     tool_offset: float = LAB_TOOL_OFFSET,
     method: str = "xcorr",
@@ -206,10 +204,13 @@ def validate(
         Shell patterns selecting motions by name.
     radius, fill_height : float, optional
         Container radius and static fill height [m] (lab: 0.049, 0.08).
+    robot : str
+        Robot that ran the motions (:func:`sloshlab.robots.get_robot` name); its
+        kinematics turn the EE files into container motions.
     q0 : sequence of float, optional
-        Start joints of the motions [rad].
+        Start joints of the motions [rad] (default: the lab's 2024 start, Smart SiX).
     tool_offset : float, optional
-        TCP offset along the flange z [m].
+        TCP offset along the flange z [m] (default: the lab's Smart SiX tool).
     method, align_on : optional
         Alignment (see :func:`~sloshlab.analysis.compare`). With ``method="peak"`` the
         lab's manual offsets :data:`LAB_DELTA_FRAMES` are applied, and
@@ -278,7 +279,7 @@ def validate(
                 measured = read_series_csv(pair.measured, fps=fps, name="measured")
                 start, end = motion_span_from_ee_csv(pair.ee)
                 motion = sloshing.motion_from_ee_csv(
-                    pair.ee, robot="smartsix", q0=q0, tool_offset=tool_offset
+                    pair.ee, robot=robot, q0=q0, tool_offset=tool_offset
                 )
                 te = end - start
                 motion = motion.extended(
@@ -410,6 +411,7 @@ def prepare_pairs(
     dataset: str | Path,
     *,
     patterns: Sequence[str] = (),
+    robot: str = "smartsix",
     q0: Sequence[float] = LAB_Q0_2024,
     tool_offset: float = LAB_TOOL_OFFSET,
     fps: float | None = None,
@@ -439,7 +441,7 @@ def prepare_pairs(
         measured = read_series_csv(pair.measured, fps=fps, name="measured")
         start, end = motion_span_from_ee_csv(pair.ee)
         motion = sloshing.motion_from_ee_csv(
-            pair.ee, robot="smartsix", q0=q0, tool_offset=tool_offset
+            pair.ee, robot=robot, q0=q0, tool_offset=tool_offset
         )
         te = end - start
         motion = motion.extended(end + residual_factor * te - float(motion.t[0]))

@@ -307,10 +307,7 @@ def _robot_defaults(name: str) -> tuple[Any, tuple[float, float, float]]:
 
     robot = get_robot(name)
     # The lab's tool comes from the robot data (``RobotModel.tool_offset``).
-    tool = getattr(robot, "tool_offset", None)
-    if tool is None:  # pragma: no cover - robot data before issue 16 item 7
-        tool = (0.0, 0.0, 0.08)
-    t = tuple(float(v) for v in tool)
+    t = tuple(float(v) for v in robot.tool_offset)
     return robot, (t[0], t[1], t[2])
 
 

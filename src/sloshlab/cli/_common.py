@@ -331,6 +331,34 @@ def add_container_arguments(
     )
 
 
+def add_dataset_container_arguments(
+    parser: argparse.ArgumentParser, *, radius: float, fill_height: float
+) -> None:
+    """Add ``--radius-m``/``--radius`` and ``--fill-height-m``/``--fill-height``.
+
+    The container of a validation data set (``validate``, ``identify``); stored as
+    ``args.radius`` and ``args.fill_height`` [m].
+    """
+    parser.add_argument(
+        "--radius-m",
+        "--radius",
+        dest="radius",
+        type=float,
+        default=radius,
+        metavar="M",
+        help=f"container radius [m] (default {radius:g})",
+    )
+    parser.add_argument(
+        "--fill-height-m",
+        "--fill-height",
+        dest="fill_height",
+        type=float,
+        default=fill_height,
+        metavar="M",
+        help=f"static fill height [m] (default {fill_height:g})",
+    )
+
+
 def parse_models(
     values: list[str] | None, known: tuple[str, ...] | list[str], *, default: str
 ) -> list[str]:

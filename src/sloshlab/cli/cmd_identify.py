@@ -7,6 +7,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from sloshlab.cli._common import add_dataset_container_arguments
+
 __all__ = ["register"]
 
 _DESCRIPTION = """\
@@ -87,24 +89,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         metavar="S",
         help="free-decay window start [s] (default 3.0, after the motion)",
     )
-    p.add_argument(
-        "--radius-m",
-        "--radius",
-        dest="radius",
-        type=float,
-        default=0.049,
-        metavar="M",
-        help="container radius [m] (default 0.049)",
-    )
-    p.add_argument(
-        "--fill-height-m",
-        "--fill-height",
-        dest="fill_height",
-        type=float,
-        default=0.08,
-        metavar="M",
-        help="static fill height [m] (default 0.08)",
-    )
+    add_dataset_container_arguments(p, radius=0.049, fill_height=0.08)
     p.add_argument(
         "--height",
         choices=("gamma_l", "gamma_nl", "tan", "rad", "vert"),
@@ -121,29 +106,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
 
 
 def _read_ft(path: Path, column: str) -> tuple[Any, Any]:
-    import csv
+    """Time ``t_rel_s`` [s] and ``column`` of an F/T CSV (row-numbered errors)."""
+    from sloshlab.tables import read_table
 
-    import numpy as np
-
-    from sloshlab.errors import DataFileError
-
-    try:
-        with path.open(newline="") as fh:
-            rows = list(csv.DictReader(fh))
-    except OSError as err:
-        msg = f"{path}: cannot read the F/T file ({err.strerror})"
-        raise DataFileError(msg) from err
-    if not rows or "t_rel_s" not in rows[0] or column not in rows[0]:
-        have = ", ".join(rows[0]) if rows else "nothing"
-        msg = f"{path}: needs columns 't_rel_s' and {column!r}, has {have}"
-        raise DataFileError(msg)
-    try:
-        t = np.array([float(r["t_rel_s"]) for r in rows])
-        y = np.array([float(r[column]) for r in rows])
-    except ValueError as err:
-        msg = f"{path}: a cell of 't_rel_s' or {column!r} is not a number ({err})"
-        raise DataFileError(msg) from err
-    return t, y
+    table = read_table(path, sep=",", header="required")
+    values = table.numbers(table.index(["t_rel_s", column]))
+    return values[:, 0], values[:, 1]
 
 
 def _run(args: argparse.Namespace) -> int:

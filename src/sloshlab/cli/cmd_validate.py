@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from sloshlab.cli._common import add_dataset_container_arguments
+
 __all__ = ["register"]
 
 _DESCRIPTION = """\
@@ -71,24 +73,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         metavar="MODEL",
         help="align this model and use its shift for all models of a motion",
     )
-    p.add_argument(
-        "--radius-m",
-        "--radius",
-        dest="radius",
-        type=float,
-        default=0.049,
-        metavar="M",
-        help="container radius [m] (default 0.049)",
-    )
-    p.add_argument(
-        "--fill-height-m",
-        "--fill-height",
-        dest="fill_height",
-        type=float,
-        default=0.08,
-        metavar="M",
-        help="static fill height [m] (default 0.08)",
-    )
+    add_dataset_container_arguments(p, radius=0.049, fill_height=0.08)
     p.add_argument(
         "--fps",
         type=float,

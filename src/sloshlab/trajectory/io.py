@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 from sloshlab.errors import DataFileError
 from sloshlab.frames import matrix_from_quat, transform_from
 from sloshlab.joint_trajectory import JointTrajectory
+from sloshlab.tables import read_table
 
 if TYPE_CHECKING:
     from sloshlab.robots.model import RobotModel
@@ -91,74 +92,15 @@ class EETrajectory:
 def _read_table(
     path: Path, n_expected: tuple[int, ...]
 ) -> tuple[NDArray[np.float64], list[str] | None, NDArray[np.int64], int]:
-    """Read a numeric CSV table.
+    """Read a numeric CSV table (:func:`sloshlab.tables.read_table`).
 
-    Returns the values, the header (or None), the file line number (1-based) of each
-    data row and that of the first line, so that every message names the line a user
-    sees in an editor.
+    Returns the values, the header (lower case, or None), the file line number
+    (1-based) of each data row and that of the first line, so that every message names
+    the line a user sees in an editor.
     """
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as err:
-        why = err.strerror if isinstance(err, OSError) else "not a text file"
-        msg = f"{path}: cannot read file ({why})"
-        raise DataFileError(msg) from err
-    lines = text.splitlines()
-    numbered = [(i, line) for i, line in enumerate(lines, start=1) if line.strip()]
-    if not numbered:
-        msg = f"{path}: file is empty"
-        raise DataFileError(msg)
-    first_no, first_line = numbered[0]
-    sep = ";" if ";" in first_line else ","
-    header: list[str] | None = None
-    first = first_line.split(sep)
-    try:
-        [float(v) for v in first]
-    except ValueError:
-        header = [h.strip().lower() for h in first]
-    start = 1 if header is not None else 0
-    rows: list[list[str]] = []
-    line_numbers: list[int] = []
-    for i, line in numbered[start:]:
-        fields = line.split(sep)
-        if len(fields) not in n_expected:
-            expected = " or ".join(str(n) for n in n_expected)
-            msg = (
-                f"{path}: row {i} has {len(fields)} columns; expected {expected} "
-                f"separated by {sep!r} like row {first_no}"
-            )
-            raise DataFileError(msg)
-        if rows and len(fields) != len(rows[0]):
-            msg = (
-                f"{path}: row {i} has {len(fields)} columns but row {line_numbers[0]} "
-                f"has {len(rows[0])}"
-            )
-            raise DataFileError(msg)
-        rows.append(fields)
-        line_numbers.append(i)
-    if not rows:
-        msg = f"{path}: no data rows"
-        raise DataFileError(msg)
-    values = np.empty((len(rows), len(rows[0])))
-    for r, (i, fields) in enumerate(zip(line_numbers, rows, strict=True)):
-        for j, field in enumerate(fields):
-            try:
-                values[r, j] = float(field)
-            except ValueError:
-                msg = f"{path}: row {i}, column {j + 1}: {field.strip()!r} is not a number"
-                raise DataFileError(msg) from None
-    bad = ~np.isfinite(values)
-    if bad.any():
-        r, c = np.argwhere(bad)[0]
-        msg = f"{path}: row {line_numbers[r]}, column {c + 1} is {values[r, c]} (NaN or infinite)"
-        raise DataFileError(msg)
-    if header is not None and len(header) != values.shape[1]:
-        msg = (
-            f"{path}: row {first_no} (the header) has {len(header)} names but the rows "
-            f"have {values.shape[1]} columns"
-        )
-        raise DataFileError(msg)
-    return values, header, np.asarray(line_numbers, dtype=np.int64), first_no
+    table = read_table(path, n_columns=n_expected)
+    header = None if table.header is None else [h.lower() for h in table.header]
+    return table.numbers(), header, table.lines, table.first_line
 
 
 def _check_bound(

@@ -16,7 +16,6 @@ Frames and units: ``marker2cam`` maps marker coordinates to camera coordinates
 
 from __future__ import annotations
 
-import csv
 import json
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -29,6 +28,7 @@ from numpy.typing import NDArray
 
 from sloshlab._optional import require
 from sloshlab.errors import CalibrationError, DataFileError, ShapeError
+from sloshlab.tables import read_table
 from sloshlab.vision.cameras import CameraIntrinsics
 
 __all__ = [
@@ -169,38 +169,8 @@ def read_lab_calibration(path: str | Path) -> LabCalibration:
 
 
 def _read_rows(path: Path, columns: tuple[str, ...]) -> NDArray[np.float64]:
-    try:
-        with path.open(newline="") as f:
-            rows = list(csv.reader(f))
-    except FileNotFoundError as err:
-        msg = f"track file {path} does not exist"
-        raise DataFileError(msg) from err
-    if not rows:
-        msg = f"{path} is empty"
-        raise DataFileError(msg)
-    header = [h.strip() for h in rows[0]]
-    missing = [c for c in columns if c not in header]
-    if missing:
-        msg = f"{path}: missing column(s) {missing}; header is {header}"
-        raise DataFileError(msg)
-    idx = [header.index(c) for c in columns]
-    out = np.empty((len(rows) - 1, len(columns)))
-    for r, row in enumerate(rows[1:]):
-        for k, (i, c) in enumerate(zip(idx, columns, strict=True)):
-            try:
-                out[r, k] = float(row[i])
-            except (IndexError, ValueError) as err:
-                msg = (
-                    f"{path}: row {r + 2}, column {c}: not a number ({row[i : i + 1]})"
-                )
-                raise DataFileError(msg) from err
-            if not np.isfinite(out[r, k]):
-                msg = f"{path}: row {r + 2}, column {c}: non-finite value {row[i]!r}"
-                raise DataFileError(msg)
-    if out.shape[0] == 0:
-        msg = f"{path} has a header but no rows"
-        raise DataFileError(msg)
-    return out
+    table = read_table(path, sep=",", header="required")
+    return table.numbers(table.index(columns))
 
 
 @dataclass(frozen=True)
