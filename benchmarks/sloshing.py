@@ -29,14 +29,14 @@ from sloshlab.sloshing import (
     predict,
     predict_batch,
 )
-from sloshlab.sloshing.integrate import MODEL_IDS, rk4_batch, solve_adaptive
-from sloshlab.sloshing.predict import (
+from sloshlab.sloshing._specs import (
     _SPECS,
     EXPERIMENTAL_MODEL_NAMES,
     _limits,
     _n_states,
     _params,
 )
+from sloshlab.sloshing.integrate import MODEL_IDS, rk4_batch, solve_adaptive
 
 DURATION = 10.0
 FS = 500.0
@@ -127,8 +127,7 @@ def main() -> None:
         spec = _SPECS[name]
         # NMM's right-hand side is ~100x dearer (surface quadrature): fewer repeats
         reps = 3 if name in EXPERIMENTAL_MODEL_NAMES else 20
-        opts = {}
-        p, _ = _params(spec, c, opts)
+        p, _ = _params(spec, c)
         n = _n_states(spec, p)
         n_check, limit = _limits(spec, c, p)
         x0 = np.zeros((1, n))

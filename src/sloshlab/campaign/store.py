@@ -60,7 +60,7 @@ def _code_identity() -> str:
 
     h = hashlib.sha256(sloshlab.__version__.encode())
     here = Path(__file__).parent
-    for name in ("stages.py", "simrobot.py", "store.py"):
+    for name in ("plan.py", "execute.py", "stages.py", "simrobot.py", "store.py"):
         h.update((here / name).read_bytes())
     return h.hexdigest()[:16]
 

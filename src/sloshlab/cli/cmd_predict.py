@@ -122,10 +122,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
 
 def _run(args: argparse.Namespace) -> int:
     import sys
-    import warnings
     from pathlib import Path
-
-    import numpy as np
 
     from sloshlab.cli._common import (
         check_container,
@@ -133,15 +130,15 @@ def _run(args: argparse.Namespace) -> int:
         parse_models,
         tool_from_args,
     )
-    from sloshlab.errors import ConfigError, DataFileError, SimulationError
+    from sloshlab.errors import DataFileError, SimulationError
     from sloshlab.robots import get_robot
     from sloshlab.sloshing import (
         MODEL_NAMES,
         Container,
         motion_from_ee,
         motion_from_ee_csv,
-        predict,
     )
+    from sloshlab.sloshing.predictions import predict_models, write_predictions
 
     check_container(args.radius, args.fill)
     container = Container(
@@ -168,59 +165,33 @@ def _run(args: argparse.Namespace) -> int:
             start_pose=robot.fk(q0) @ tool_from_args(args, robot).flange2tcp,
         )
     names = parse_models(args.model, MODEL_NAMES, default="NL2")
-    for name in names:
-        if name not in MODEL_NAMES:
-            msg = f"unknown model {name!r}; choose 'all' or one of: {', '.join(MODEL_NAMES)}"
-            raise ConfigError(msg)
-    results = {}
-    failed: dict[str, str] = {}
-    for name in names:
-        opts: dict[str, object] = {"extend": args.extend, "method": args.method}
-        if name == "multimode":
-            opts["n_modes"] = args.modes
-        try:
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
-                results[name] = predict(motion, container, name, **opts)
-            for w in caught:
-                print(f"warning: {w.message}", file=sys.stderr)
-        except SimulationError as err:
-            if len(names) == 1:
-                raise
-            # a model outside its validity (e.g. PZY near its gimbal singularity) must not
-            # take the others down: its columns are written empty (NaN) and named here
-            failed[name] = str(err)
-            print(
-                f"warning: model {name} failed, its columns are empty (NaN): {err}",
-                file=sys.stderr,
-            )
-    if not results:
-        msg = f"every model failed on {args.trajectory}: " + "; ".join(failed.values())
-        raise SimulationError(msg)
-    t_out = next(iter(results.values())).t
-    columns: dict[str, np.ndarray] = {"t": t_out}
-    for name in names:
-        suffix = "" if len(names) == 1 else f"_{name}"
-        res = results.get(name)
-        if res is None:
-            columns[f"eta{suffix}"] = np.full(t_out.shape, np.nan)
-            columns[f"direction_rad{suffix}"] = np.full(t_out.shape, np.nan)
-            continue
-        columns[f"eta{suffix}"] = res.eta
-        columns[f"direction_rad{suffix}"] = res.direction
-        for key, value in res.extra.items():
-            columns[f"{key}{suffix}"] = value
-    out = Path(args.output)
-    header = ",".join(columns)
-    data = np.column_stack(list(columns.values()))
     try:
-        np.savetxt(out, data, delimiter=",", header=header, comments="", fmt="%.9g")
-    except OSError as err:
-        msg = f"{out}: cannot write output ({err.strerror})"
-        raise DataFileError(msg) from err
+        preds = predict_models(
+            motion,
+            container,
+            names,
+            options={"extend": args.extend, "method": args.method},
+            n_modes=args.modes,
+        )
+    except SimulationError as err:
+        if len(names) == 1:
+            raise
+        msg = f"{args.trajectory}: {err}"
+        raise SimulationError(msg) from err
+    for line in preds.warnings:
+        print(f"warning: {line}", file=sys.stderr)
+    # a model outside its validity (e.g. PZY near its gimbal singularity) does not take
+    # the others down: its columns are written empty (NaN) and named here
+    for name, why in preds.failed.items():
+        print(
+            f"warning: model {name} failed, its columns are empty (NaN): {why}",
+            file=sys.stderr,
+        )
+    out, n_rows, n_cols = write_predictions(args.output, preds)
+    results = preds.results
     for name, res in results.items():
         print(f"{name}: peak eta = {res.peak * 1000:.2f} mm at t = {res.t_peak:.3f} s")
-    for name in failed:
+    for name in preds.failed:
         print(f"{name}: no prediction (failed; empty column)")
     if args.plot:
         from sloshlab._figures import new_figure, save_figure
@@ -239,5 +210,5 @@ def _run(args: argparse.Namespace) -> int:
             msg = f"{args.plot}: cannot write plot ({err.strerror})"
             raise DataFileError(msg) from err
         print(f"plot written to {args.plot}")
-    print(f"wrote {out} ({data.shape[0]} rows, {data.shape[1]} columns)")
+    print(f"wrote {out} ({n_rows} rows, {n_cols} columns)")
     return 0

@@ -39,14 +39,31 @@ import math
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TypeVar
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from sloshlab.errors import ConfigError, LimitError, SimulationError
+from sloshlab.sloshing._heights import _outputs
+from sloshlab.sloshing._specs import (
+    _STATE_NAMES,
+    ANGLE_LIMIT,
+    DEFAULT_METHOD,
+    DISPLACEMENT_LIMIT,
+    EXPERIMENTAL_MODEL_NAMES,
+    MAX_OMEGA_DT,
+    MODEL_NAMES,
+    _limits,
+    _n_states,
+    _params,
+    _Spec,
+    _spec,
+)
 from sloshlab.sloshing.container import Container
 from sloshlab.sloshing.motion import ContainerMotion
+
+_T = TypeVar("_T")
 
 __all__ = [
     "EXPERIMENTAL_MODEL_NAMES",
@@ -55,97 +72,6 @@ __all__ = [
     "predict",
     "predict_batch",
 ]
-
-#: Largest admissible ``omega * dt`` of the fixed-step RK4 (>= 12.6 samples a period).
-MAX_OMEGA_DT = 0.5
-#: Largest pendulum angle before the integration counts as diverged [rad].
-ANGLE_LIMIT = 1.5
-#: Largest sloshing-mass displacement before it counts as diverged, in radii.
-DISPLACEMENT_LIMIT = 10.0
-
-
-@dataclass(frozen=True, slots=True)
-class _Spec:
-    rhs: str
-    n_states: int
-    nonlinear: bool
-    yaw_mode: int = 0
-    height: str = "gamma_l"
-    parabola: bool = False
-    pivot: str = "none"  # none | geometric (tilt models)
-
-
-_SPECS: dict[str, _Spec] = {
-    "P1": _Spec("pend_yx_schoen", 6, True, 1, "tan"),
-    "P2": _Spec("pend_yx_schoen", 6, True, 2, "tan"),
-    "L1": _Spec("smd_schoen", 6, False, 0, "gamma_l", True),
-    "L2": _Spec("smd_schoen", 6, False, 0, "gamma_l"),
-    "NL1": _Spec("smd_schoen", 6, True, 0, "gamma_nl", True),
-    "NL2": _Spec("smd_schoen", 6, True, 0, "gamma_nl"),
-    "Ltilt": _Spec("smd_tilt", 4, False, 0, "gamma_l", pivot="geometric"),
-    "NLtilt": _Spec("smd_tilt", 4, True, 0, "gamma_nl", pivot="geometric"),
-    "Ptilt": _Spec("pend_yx_tilt", 4, True, 0, "tan", pivot="geometric"),
-    "multimode": _Spec("multimode", 0, False, 0, "wall", pivot="geometric"),
-    "Lk": _Spec("smd_schoen", 6, False, 1, "gamma_l"),
-    "NLk": _Spec("smd_schoen", 6, True, 1, "gamma_nl"),
-    "PL": _Spec("pend_planar", 2, False, 0, "tan"),
-    "PNL": _Spec("pend_planar", 2, True, 0, "tan"),
-    "Ptilt_planar": _Spec("pend_planar", 2, True, 0, "tan", pivot="geometric"),
-    "PYX": _Spec("pend_yx_schoen", 6, True, 0, "tan"),
-    "PZY": _Spec("pend_zy", 4, True, 0, "tan"),
-    "NMM": _Spec("nmm", 10, True, 0, "wall"),
-}
-
-#: Integrator used when ``method`` is not given. The first (Z-Y) parametrisation of the
-#: spherical pendulum is singular at rest (the azimuth is undefined at theta = 0), which a
-#: fixed-step RK4 on the trajectory's sampling does not cross reliably (it diverged on 4
-#: of the 18 lab motions); the adaptive solver does, and then agrees with PYX.
-DEFAULT_METHOD: dict[str, str] = {"PZY": "adaptive"}
-
-#: Experimental models: accepted by :func:`predict` by name, but not in
-#: :data:`MODEL_NAMES` (so not in ``--model all`` nor ``sloshlab validate``'s default).
-#: NMM costs ~50 us a right-hand side (a 72-point surface quadrature), ~800x the
-#: others, and did not close the RotDec gap it was built for (docs/notes/issue-11.md, H9).
-EXPERIMENTAL_MODEL_NAMES: tuple[str, ...] = ("NMM",)
-
-#: Names of the established models (thesis names first); see also
-#: :data:`EXPERIMENTAL_MODEL_NAMES`.
-MODEL_NAMES: tuple[str, ...] = tuple(
-    k for k in _SPECS if k not in EXPERIMENTAL_MODEL_NAMES
-)
-
-_STATE_NAMES = {
-    "smd_schoen": ("x", "y", "x_dot", "y_dot", "theta_l", "theta_l_dot"),
-    "smd_tilt": ("x", "y", "x_dot", "y_dot"),
-    "pend_yx_schoen": (
-        "phi_y",
-        "phi_x",
-        "phi_y_dot",
-        "phi_x_dot",
-        "theta_l",
-        "theta_l_dot",
-    ),
-    "pend_yx_tilt": ("phi_y", "phi_x", "phi_y_dot", "phi_x_dot"),
-    "pend_planar": ("theta", "theta_dot"),
-    "pend_zy": ("theta", "phi", "theta_dot", "phi_dot"),
-    "nmm": tuple(f"beta_{m}" for m in ("11c", "11s", "01", "21c", "21s"))
-    + tuple(f"R_{m}" for m in ("11c", "11s", "01", "21c", "21s")),
-}
-
-_OPTIONS = {
-    "method",
-    "rtol",
-    "atol",
-    "height",
-    "extend",
-    "centre_height",
-    "pivot",
-    "dx",
-    "n_modes",
-    "x0",
-    "ignore_errors",
-    "linear",
-}
 
 
 @dataclass(frozen=True, slots=True)
@@ -196,177 +122,6 @@ class SloshResult:
         return float(self.t[int(np.nanargmax(self.eta))])
 
 
-def _spec(model: str) -> _Spec:
-    try:
-        return _SPECS[model]
-    except KeyError:
-        names = ", ".join(MODEL_NAMES + EXPERIMENTAL_MODEL_NAMES)
-        msg = f"unknown sloshing model {model!r}; choose one of: {names}"
-        raise ConfigError(msg) from None
-
-
-def _check_options(options: dict[str, Any]) -> None:
-    unknown = set(options) - _OPTIONS
-    if unknown:
-        msg = f"predict() got unexpected keyword argument(s): {', '.join(sorted(unknown))}"
-        raise TypeError(msg)
-
-
-def _params(
-    spec: _Spec, c: Container, opts: dict[str, Any]
-) -> tuple[NDArray[np.float64], float]:
-    """Parameter vector and the largest model frequency [rad/s]."""
-    centre = float(opts.get("centre_height", 0.0))
-    if spec.rhs == "nmm":
-        from sloshlab.sloshing.models.nonlinear_modal import mode_omegas, nmm_params
-
-        if c.omega is not None:
-            msg = (
-                f"model NMM takes its frequencies from the geometry (R, h, g); "
-                f"Container.omega = {c.omega} cannot be applied to it (leave it None)"
-            )
-            raise ConfigError(msg)
-        p = nmm_params(c.radius, c.fill_height, c.g, c.mode(1).zeta)
-        return p, float(mode_omegas(c.radius, c.fill_height, c.g).max())
-    if spec.rhs == "multimode":
-        n_modes = int(opts.get("n_modes", c.n_modes))
-        if n_modes > c.n_modes:
-            from dataclasses import replace
-
-            c = replace(c, n_modes=n_modes)
-        modes = c.modes[:n_modes]
-        p = np.zeros(2 + 4 * n_modes)
-        p[0] = n_modes
-        p[1] = c.g
-        for i, m in enumerate(modes):
-            p[2 + 4 * i : 6 + 4 * i] = (
-                m.omega,
-                m.zeta,
-                m.mass_height - centre,
-                m.gamma_nl,
-            )
-        return p, max(m.omega for m in modes)
-    m = c.mode(1)
-    p = np.zeros(12)
-    p[0] = m.omega
-    p[1] = m.zeta
-    p[2] = c.g
-    p[3] = m.length
-    p[4] = c.alpha / c.radius ** (2.0 * c.w - 2.0) if c.alpha_normalised else c.alpha
-    p[5] = c.w
-    pivot = opts.get("pivot", "geometric")
-    if pivot not in ("geometric", "centred"):
-        msg = f"pivot must be 'geometric' or 'centred', got {pivot!r}"
-        raise ConfigError(msg)
-    if spec.pivot == "geometric" and pivot == "geometric":
-        p[6] = (m.mass_height if spec.rhs == "smd_tilt" else m.pivot_height) - centre
-    elif spec.rhs == "smd_tilt":
-        p[6] = 0.0
-    p[7] = c.drag_value / c.inertia
-    p[8] = spec.yaw_mode
-    nonlinear = (
-        spec.nonlinear if opts.get("linear") is None else not bool(opts["linear"])
-    )
-    p[9] = 1.0 if nonlinear else 0.0
-    p[10] = float(opts.get("dx", 0.0))
-    w_max = m.omega
-    if spec.yaw_mode == 1:
-        w_max = max(w_max, 0.5 * p[7])
-    return p, w_max
-
-
-def _n_states(spec: _Spec, p: NDArray[np.float64]) -> int:
-    return 4 * int(p[0]) if spec.rhs == "multimode" else spec.n_states
-
-
-def _limits(spec: _Spec, c: Container, p: NDArray[np.float64]) -> tuple[int, float]:
-    if spec.rhs == "multimode":
-        return 2 * int(p[0]), DISPLACEMENT_LIMIT * c.radius
-    if spec.rhs.startswith("smd") or spec.rhs == "nmm":
-        return (5 if spec.rhs == "nmm" else 2), DISPLACEMENT_LIMIT * c.radius
-    return (1 if spec.rhs in ("pend_planar", "pend_zy") else 2), ANGLE_LIMIT
-
-
-def _wrap(a: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.asarray((a + np.pi) % (2.0 * np.pi) - np.pi, dtype=np.float64)
-
-
-def _outputs(
-    spec: _Spec,
-    c: Container,
-    p: NDArray[np.float64],
-    X: NDArray[np.float64],
-    U: NDArray[np.float64],
-    motion_azimuth: float | NDArray[np.float64],
-    height: str,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], dict[str, NDArray[np.float64]]]:
-    R = c.radius
-    m = c.mode(1)
-    extra: dict[str, NDArray[np.float64]] = {}
-    if spec.rhs in ("smd_schoen", "smd_tilt"):
-        gam = {"gamma_l": m.gamma_l, "gamma_nl": m.gamma_nl}.get(height)
-        if gam is None:
-            msg = f"height {height!r} is not defined for model family SMD; use gamma_l or gamma_nl"
-            raise ConfigError(msg)
-        eta = gam * np.hypot(X[..., 0], X[..., 1])
-        az = np.arctan2(X[..., 1], X[..., 0])
-        if spec.rhs == "smd_schoen":
-            thl = (
-                X[..., 4]
-                if spec.yaw_mode == 1
-                else (U[..., 3] if spec.yaw_mode == 2 else 0.0)
-            )
-            az = az + thl
-    elif spec.rhs in ("pend_yx_schoen", "pend_yx_tilt"):
-        cy, sy = np.cos(X[..., 0]), np.sin(X[..., 0])
-        cx, sx = np.cos(X[..., 1]), np.sin(X[..., 1])
-        if height == "tan":
-            eta = R * np.sqrt(np.maximum(1.0 / (cy * cx) ** 2 - 1.0, 0.0))
-        elif height == "rad":
-            eta = m.k_pend * np.sqrt((sy * cx) ** 2 + sx**2)
-        elif height == "vert":
-            eta = m.k_pend * np.sqrt(np.maximum(2.0 * (1.0 - cx * cy), 0.0))
-        else:
-            msg = f"height {height!r} is not defined for pendulum models; use tan, rad or vert"
-            raise ConfigError(msg)
-        az = np.arctan2(sx, sy * cx)
-        if spec.rhs == "pend_yx_schoen":
-            thl = (
-                X[..., 4]
-                if spec.yaw_mode == 1
-                else (U[..., 3] if spec.yaw_mode == 2 else 0.0)
-            )
-            az = az + thl
-    elif spec.rhs == "pend_planar":
-        eta = R * np.abs(np.tan(X[..., 0]))
-        az = np.where(X[..., 0] >= 0.0, 0.0, np.pi)
-    elif spec.rhs == "pend_zy":
-        eta = R * np.abs(np.tan(X[..., 0]))
-        az = X[..., 1] + np.where(X[..., 0] >= 0.0, 0.0, np.pi)
-    elif spec.rhs == "nmm":
-        from sloshlab.sloshing.models.nonlinear_modal import wall_elevation
-
-        crest, az = wall_elevation(X)
-        eta = np.maximum(crest, 0.0)
-        extra["eta_mode1"] = np.hypot(X[..., 0], X[..., 1])
-    else:
-        n = int(p[0])
-        gams = p[5::4][:n]
-        ax_ = X[..., 0 : 2 * n : 2] @ gams
-        ay_ = X[..., 1 : 2 * n : 2] @ gams
-        eta = np.hypot(ax_, ay_)
-        az = np.arctan2(ay_, ax_)
-        extra["eta_mode1"] = gams[0] * np.hypot(X[..., 0], X[..., 1])
-    if spec.parabola:
-        par = R**2 * U[..., 4] ** 2 / (4.0 * c.g)
-        extra["eta_translation"] = eta.copy()
-        eta = eta + par
-        extra["eta_parabola"] = np.broadcast_to(par, eta.shape)
-    direction = _wrap(np.asarray(az, dtype=np.float64) + motion_azimuth)
-    direction = np.where(eta > 1e-12, direction, np.nan)
-    return np.asarray(eta, dtype=np.float64), direction, extra
-
-
 def _prepare(motion: ContainerMotion, extend: float) -> ContainerMotion:
     if not isinstance(motion, ContainerMotion):
         msg = (
@@ -392,8 +147,7 @@ def _check_sampling(model: str, w_max: float, dt: float) -> None:
         raise LimitError(msg)
 
 
-def _x0(opts: dict[str, Any], n_states: int, rhs: str) -> NDArray[np.float64]:
-    x0 = opts.get("x0")
+def _x0(x0: ArrayLike | None, n_states: int, rhs: str) -> NDArray[np.float64]:
     if x0 is None:
         x = np.zeros(n_states)
         if rhs == "pend_zy":
@@ -410,7 +164,19 @@ def predict(
     motion: ContainerMotion,
     container: Container,
     model: str,
-    **options: Any,
+    *,
+    method: str | None = None,
+    rtol: float = 1e-8,
+    atol: float = 1e-12,
+    height: str | None = None,
+    extend: float = 0.0,
+    centre_height: float = 0.0,
+    pivot: str = "geometric",
+    dx: float = 0.0,
+    n_modes: int | None = None,
+    x0: ArrayLike | None = None,
+    ignore_errors: bool = False,
+    linear: bool | None = None,
 ) -> SloshResult:
     """Predict the sloshing height of one motion with one model.
 
@@ -423,16 +189,29 @@ def predict(
         Container and liquid.
     model : str
         One of :data:`MODEL_NAMES`.
-    **options
-        ``method`` ("rk4" default -- "adaptive" for PZY, see :data:`DEFAULT_METHOD` --
-        or "adaptive" for solve_ivp RK45; "DOP853",
-        "Radau", ... are passed to solve_ivp), ``rtol`` (1e-8), ``atol`` (1e-12),
-        ``height`` (see module docstring), ``extend`` (rest appended [s], default
-        0), ``centre_height`` (tilt centre above the container bottom [m], default
-        0), ``pivot`` ("geometric" or "centred" for the tilting pendulums and SMDs),
-        ``dx`` (eq. 2.6 offset [m]), ``n_modes`` (multimode), ``x0`` (initial state),
-        ``ignore_errors`` (return ``success=False`` instead of raising), ``linear``
-        (True: small-amplitude form of the same model, False: nonlinear form).
+    method : str, optional
+        "rk4" (default; "adaptive" for PZY, see :data:`DEFAULT_METHOD`), "adaptive"
+        (solve_ivp RK45), or a solve_ivp method name ("DOP853", "Radau", ...).
+    rtol, atol : float
+        Tolerances of the adaptive solver (1e-8, 1e-12).
+    height : str, optional
+        Height formula (see the module docstring); default the model's own.
+    extend : float
+        Rest appended after the motion [s].
+    centre_height : float
+        Tilt centre above the container bottom [m].
+    pivot : {"geometric", "centred"}
+        Pivot of the tilting pendulums and SMDs.
+    dx : float
+        Offset of the planar pendulum's pivot along x, eq. 2.6 [m].
+    n_modes : int, optional
+        Modes of ``multimode`` (default ``container.n_modes``).
+    x0 : array_like, optional
+        Initial state, shape (n_states,).
+    ignore_errors : bool
+        Return ``success=False`` (NaN after the failure) instead of raising.
+    linear : bool, optional
+        True: the small-amplitude form of the model, False: its nonlinear form.
 
     Returns
     -------
@@ -442,8 +221,6 @@ def predict(
     ------
     ConfigError
         Unknown model or bad option value.
-    TypeError
-        Unknown option name.
     LimitError
         Sampling too coarse for the fixed-step integrator.
     SimulationError
@@ -459,7 +236,23 @@ def predict(
     >>> bool(res.eta.max() > 0)
     True
     """
-    return predict_batch([motion], [container], model, **options)[0]
+    return predict_batch(
+        [motion],
+        [container],
+        model,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        height=height,
+        extend=extend,
+        centre_height=centre_height,
+        pivot=pivot,
+        dx=dx,
+        n_modes=n_modes,
+        x0=x0,
+        ignore_errors=ignore_errors,
+        linear=linear,
+    )[0]
 
 
 #: Tilt below which a motion counts as upright for the tilt warnings [rad] (0.5 deg).
@@ -506,25 +299,11 @@ def _warn_tilt(model: str, spec: _Spec, motions: Sequence[ContainerMotion]) -> N
         warnings.warn(msg, UserWarning, stacklevel=4)
 
 
-def predict_batch(
+def _broadcast(
     motions: ContainerMotion | Sequence[ContainerMotion],
     containers: Container | Sequence[Container],
-    model: str,
-    **options: Any,
-) -> list[SloshResult]:
-    """Predict many motions and/or parameter sets with one model.
-
-    ``motions`` and ``containers`` broadcast: one of them may have length 1 (or be a
-    single object). Motions on the same time grid are integrated in one compiled,
-    parallel loop.
-
-    Returns
-    -------
-    list of SloshResult
-        One per broadcast member, in order.
-    """
-    _check_options(options)
-    spec = _spec(model)
+) -> tuple[list[ContainerMotion], list[Container], int]:
+    """Return the motions, the containers and the batch size they broadcast to."""
     ms = [motions] if isinstance(motions, ContainerMotion) else list(motions)
     cs = [containers] if isinstance(containers, Container) else list(containers)
     if not ms or not cs:
@@ -538,24 +317,186 @@ def predict_batch(
     if len(ms) not in (1, B) or len(cs) not in (1, B):
         msg = f"cannot broadcast {len(ms)} motions with {len(cs)} containers"
         raise ConfigError(msg)
-    extend = float(options.get("extend", 0.0))
-    ms = [_prepare(m, extend) for m in ms]
-    _warn_tilt(model, spec, ms)
-    method = str(options.get("method", DEFAULT_METHOD.get(model, "rk4")))
-    height = str(options.get("height", spec.height))
-    ignore = bool(options.get("ignore_errors", False))
-    params = [_params(spec, c, options) for c in cs]
-    n_states = _n_states(spec, params[0][0])
-    if any(_n_states(spec, p) != n_states for p, _ in params):
-        msg = "all containers of a batch must give the same number of model states"
-        raise ConfigError(msg)
-    same_grid = all(
+    return ms, cs, B
+
+
+def _on_one_grid(ms: Sequence[ContainerMotion]) -> bool:
+    """Whether every motion has the first one's time grid (one compiled batch)."""
+    return all(
         m.n_steps == ms[0].n_steps
         and abs(m.dt - ms[0].dt) < 1e-12 * ms[0].dt
         and m.t[0] == ms[0].t[0]
         for m in ms
     )
-    if same_grid:
+
+
+def _member(items: Sequence[_T], b: int) -> _T:
+    """Item ``b`` of a broadcast operand (length 1 or the batch size)."""
+    return items[b if len(items) > 1 else 0]
+
+
+def _integrate_rk4(
+    model: str,
+    mid: int,
+    ms: Sequence[ContainerMotion],
+    params: Sequence[tuple[NDArray[np.float64], float]],
+    inputs: Sequence[NDArray[np.float64]],
+    U_all: NDArray[np.float64] | None,
+    x0: NDArray[np.float64],
+    n_check: int,
+    limit: float,
+    B: int,
+) -> tuple[list[NDArray[np.float64]], list[int], NDArray[np.float64] | None]:
+    """Fixed-step RK4: the states and first bad sample of each member (compiled)."""
+    from sloshlab.sloshing.integrate import rk4_batch
+
+    for b in range(B):
+        _check_sampling(model, _member(params, b)[1], _member(ms, b).dt)
+    P = np.stack([p for p, _ in params])
+    if U_all is not None:
+        X_all, fail = rk4_batch(
+            mid,
+            ms[0].t[0],
+            ms[0].dt,
+            U_all,
+            np.tile(x0, (B, 1)),
+            P,
+            n_check=n_check,
+            limit=limit,
+        )
+        return list(X_all), [int(f) for f in fail], X_all
+    states: list[NDArray[np.float64]] = []
+    fails: list[int] = []
+    for b in range(B):
+        m = _member(ms, b)
+        X, fail = rk4_batch(
+            mid,
+            m.t[0],
+            m.dt,
+            _member(inputs, b)[None],
+            x0[None],
+            _member(params, b)[0][None],
+            n_check=n_check,
+            limit=limit,
+        )
+        states.append(X[0])
+        fails.append(int(fail[0]))
+    return states, fails, None
+
+
+def _integrate_adaptive(
+    method: str,
+    mid: int,
+    ms: Sequence[ContainerMotion],
+    params: Sequence[tuple[NDArray[np.float64], float]],
+    inputs: Sequence[NDArray[np.float64]],
+    x0: NDArray[np.float64],
+    n_check: int,
+    limit: float,
+    B: int,
+    rtol: float,
+    atol: float,
+) -> tuple[list[NDArray[np.float64]], list[int], list[str]]:
+    """solve_ivp per member: the states, first bad sample and solver message."""
+    from sloshlab.sloshing.integrate import solve_adaptive
+
+    solver = "RK45" if method == "adaptive" else method
+    states: list[NDArray[np.float64]] = []
+    fails: list[int] = []
+    messages: list[str] = []
+    for b in range(B):
+        m = _member(ms, b)
+        try:
+            X, ok, message = solve_adaptive(
+                mid,
+                m.t,
+                _member(inputs, b),
+                x0,
+                _member(params, b)[0],
+                method=solver,
+                rtol=float(rtol),
+                atol=float(atol),
+            )
+        except ValueError as err:
+            msg = f"solve_ivp refused method {solver!r}: {err}"
+            raise ConfigError(msg) from err
+        bad = ~np.isfinite(X).all(axis=1) | (np.abs(X[:, :n_check]) > limit).any(axis=1)
+        fails.append(int(np.argmax(bad)) if bad.any() else -1)
+        if not ok and not bad.any():
+            fails[-1] = 0
+        states.append(X)
+        messages.append(message if not ok else "")
+    return states, fails, messages
+
+
+def _state_names(spec: _Spec, n_states: int) -> tuple[str, ...]:
+    names = _STATE_NAMES.get(spec.rhs)
+    if names is None:
+        n = n_states // 4
+        names = tuple(f"q{i + 1}_{a}" for i in range(n) for a in "xy") + tuple(
+            f"q{i + 1}_{a}_dot" for i in range(n) for a in "xy"
+        )
+    return names
+
+
+def predict_batch(
+    motions: ContainerMotion | Sequence[ContainerMotion],
+    containers: Container | Sequence[Container],
+    model: str,
+    *,
+    method: str | None = None,
+    rtol: float = 1e-8,
+    atol: float = 1e-12,
+    height: str | None = None,
+    extend: float = 0.0,
+    centre_height: float = 0.0,
+    pivot: str = "geometric",
+    dx: float = 0.0,
+    n_modes: int | None = None,
+    x0: ArrayLike | None = None,
+    ignore_errors: bool = False,
+    linear: bool | None = None,
+) -> list[SloshResult]:
+    """Predict many motions and/or parameter sets with one model.
+
+    ``motions`` and ``containers`` broadcast: one of them may have length 1 (or be a
+    single object). Motions on the same time grid are integrated in one compiled,
+    parallel loop. The keyword arguments are those of :func:`predict`.
+
+    Returns
+    -------
+    list of SloshResult
+        One per broadcast member, in order.
+
+    Raises
+    ------
+    ConfigError, LimitError, SimulationError
+        As :func:`predict`; also motions and containers that do not broadcast.
+    """
+    spec = _spec(model)
+    ms, cs, B = _broadcast(motions, containers)
+    ms = [_prepare(m, float(extend)) for m in ms]
+    _warn_tilt(model, spec, ms)
+    method = str(DEFAULT_METHOD.get(model, "rk4") if method is None else method)
+    height = str(spec.height if height is None else height)
+    params = [
+        _params(
+            spec,
+            c,
+            centre_height=centre_height,
+            n_modes=n_modes,
+            pivot=pivot,
+            linear=linear,
+            dx=dx,
+        )
+        for c in cs
+    ]
+    n_states = _n_states(spec, params[0][0])
+    if any(_n_states(spec, p) != n_states for p, _ in params):
+        msg = "all containers of a batch must give the same number of model states"
+        raise ConfigError(msg)
+    U_all: NDArray[np.float64] | None = None
+    if _on_one_grid(ms):
         from sloshlab.sloshing.integrate import fill_inputs
 
         U_all = np.empty((len(ms), ms[0].n_steps, 13))
@@ -564,84 +505,26 @@ def predict_batch(
         inputs = list(U_all)
     else:
         inputs = [m.model_inputs() for m in ms]
-    from sloshlab.sloshing.integrate import MODEL_IDS, rk4_batch, solve_adaptive
+    from sloshlab.sloshing.integrate import MODEL_IDS
 
     mid = MODEL_IDS[spec.rhs]
-    x0 = _x0(options, n_states, spec.rhs)
+    x_start = _x0(x0, n_states, spec.rhs)
     n_check, limit = _limits(spec, cs[0], params[0][0])
-    states: list[NDArray[np.float64]] = []
-    fails: list[int] = []
-    messages: list[str] = []
+    X_all: NDArray[np.float64] | None = None
     if method == "rk4":
-        for (_, w_max), m in zip(
-            params * (B // len(params)), ms * (B // len(ms)), strict=True
-        ):
-            _check_sampling(model, w_max, m.dt)
-        P = np.stack([p for p, _ in params])
-        if same_grid:
-            X_all, fail = rk4_batch(
-                mid,
-                ms[0].t[0],
-                ms[0].dt,
-                U_all,
-                np.tile(x0, (B, 1)),
-                P,
-                n_check=n_check,
-                limit=limit,
-            )
-            states = list(X_all)
-            fails = [int(f) for f in fail]
-        else:
-            for b in range(B):
-                m = ms[b if len(ms) > 1 else 0]
-                u = inputs[b if len(ms) > 1 else 0]
-                X, fail = rk4_batch(
-                    mid,
-                    m.t[0],
-                    m.dt,
-                    u[None],
-                    x0[None],
-                    P[b if len(cs) > 1 else 0][None],
-                    n_check=n_check,
-                    limit=limit,
-                )
-                states.append(X[0])
-                fails.append(int(fail[0]))
+        states, fails, X_all = _integrate_rk4(
+            model, mid, ms, params, inputs, U_all, x_start, n_check, limit, B
+        )
         messages = ["" for _ in range(B)]
     else:
-        solver = "RK45" if method == "adaptive" else method
-        rtol = float(options.get("rtol", 1e-8))
-        atol = float(options.get("atol", 1e-12))
-        for b in range(B):
-            m = ms[b if len(ms) > 1 else 0]
-            u = inputs[b if len(ms) > 1 else 0]
-            p = params[b if len(cs) > 1 else 0][0]
-            try:
-                X, ok, message = solve_adaptive(
-                    mid, m.t, u, x0, p, method=solver, rtol=rtol, atol=atol
-                )
-            except ValueError as err:
-                msg = f"solve_ivp refused method {solver!r}: {err}"
-                raise ConfigError(msg) from err
-            bad = ~np.isfinite(X).all(axis=1) | (np.abs(X[:, :n_check]) > limit).any(
-                axis=1
-            )
-            fails.append(int(np.argmax(bad)) if bad.any() else -1)
-            if not ok and not bad.any():
-                fails[-1] = 0
-            states.append(X)
-            messages.append(message if not ok else "")
-    results: list[SloshResult] = []
-    names = _STATE_NAMES.get(spec.rhs)
-    if names is None:
-        n = n_states // 4
-        names = tuple(f"q{i + 1}_{a}" for i in range(n) for a in "xy") + tuple(
-            f"q{i + 1}_{a}_dot" for i in range(n) for a in "xy"
+        states, fails, messages = _integrate_adaptive(
+            method, mid, ms, params, inputs, x_start, n_check, limit, B, rtol, atol
         )
+    names = _state_names(spec, n_states)
     oks: list[bool] = []
     msgs: list[str] = []
     for b in range(B):
-        m = ms[b if len(ms) > 1 else 0]
+        m = _member(ms, b)
         k = fails[b]
         msg = messages[b]
         if k >= 0:
@@ -651,31 +534,36 @@ def predict_batch(
                 f"range (|displacement| > {DISPLACEMENT_LIMIT} R or |angle| > "
                 f"{ANGLE_LIMIT} rad); the motion is outside the model's validity"
             )
-            if not ignore:
+            if not ignore_errors:
                 raise SimulationError(msg)
             states[b][k:] = np.nan
         oks.append(k < 0)
         msgs.append("" if k < 0 else msg)
-    vectorised = method == "rk4" and same_grid and len(cs) == 1
+    vectorised = X_all is not None and U_all is not None and len(cs) == 1
     if vectorised:
+        assert X_all is not None and U_all is not None
         azimuth = np.array([m.frame_azimuth for m in ms])[:, None]
         with np.errstate(invalid="ignore"):
             eta_all, dir_all, extra_all = _outputs(
                 spec, cs[0], params[0][0], X_all, U_all, azimuth, height
             )
+    results: list[SloshResult] = []
     for b in range(B):
-        m = ms[b if len(ms) > 1 else 0]
+        m = _member(ms, b)
         if vectorised:
             ib = b if eta_all.shape[0] > 1 else 0
             eta, direction = eta_all[ib], dir_all[ib]
             extra = {key: v[b if v.shape[0] > 1 else 0] for key, v in extra_all.items()}
         else:
-            c = cs[b if len(cs) > 1 else 0]
-            p = params[b if len(cs) > 1 else 0][0]
-            U = inputs[b if len(ms) > 1 else 0]
             with np.errstate(invalid="ignore"):
                 eta, direction, extra = _outputs(
-                    spec, c, p, states[b], U, m.frame_azimuth, height
+                    spec,
+                    _member(cs, b),
+                    _member(params, b)[0],
+                    states[b],
+                    _member(inputs, b),
+                    m.frame_azimuth,
+                    height,
                 )
         results.append(
             SloshResult(
