@@ -274,3 +274,26 @@ def test_family_and_executor_errors_exit_1(
     err = capsys.readouterr().err
     assert message in err
     assert not (tmp_path / "o").exists()
+
+
+def test_sweep_on_a_local_dask_cluster_gives_the_serial_rows(
+    tmp_path: Path, joint_path: Path
+) -> None:
+    """``--sweep --workers 1`` (the campaign's LocalCluster) == ``--sweep`` serial."""
+    pytest.importorskip("distributed")
+    common = [
+        "optimize",
+        str(joint_path),
+        "--joints",
+        *CHEAP,
+        "--sweep",
+    ]
+    assert main([*common, "-o", str(tmp_path / "serial")]) == 0
+    assert main([*common, "--workers", "1", "-o", str(tmp_path / "dask")]) == 0
+    a = json.loads((tmp_path / "serial" / "summary.json").read_text())
+    b = json.loads((tmp_path / "dask" / "summary.json").read_text())
+    ra, rb = a["robustness_sweep"], b["robustness_sweep"]
+    assert ra["executor"] == "serial"
+    assert rb["executor"] == "dask, local cluster of 1 workers"
+    assert len(ra["rows"]) == 26 and rb["rows"] == ra["rows"]
+    assert rb["worst_margin_mm"] == ra["worst_margin_mm"]

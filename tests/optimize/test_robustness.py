@@ -1,4 +1,8 @@
-"""The robustness sweep: any executor's map gives the serial rows, Dask included."""
+"""The robustness sweep: any executor's map gives the serial rows.
+
+The Dask path (the campaign's LocalCluster) is tested end to end through the CLI in
+``test_cmd_optimize.py``.
+"""
 
 from __future__ import annotations
 
@@ -90,25 +94,3 @@ def test_a_short_executor_is_an_error(
         robustness_sweep(result, path, tray, map_fn=lambda f, ts: [f(ts[0])])
     with pytest.raises(ConfigError, match="chunk_size must be >= 1"):
         sweep_tasks(result, path, tray, chunk_size=0)
-
-
-def test_dask_cluster_gives_the_serial_rows(
-    optimum: tuple[DesignResult, DesignPath, Tray],
-) -> None:
-    """The campaign's Dask client (``sloshlab run --workers``): identical rows."""
-    pytest.importorskip("distributed")
-    from sloshlab.campaign.run import dask_client
-
-    result, path, tray = optimum
-    serial = robustness_sweep(result, path, tray)
-    client = dask_client(workers=1)
-    try:
-
-        def dask_map(f: Any, tasks: Any) -> Any:
-            return client.gather(client.map(f, tasks, pure=False))
-
-        on_dask = robustness_sweep(result, path, tray, map_fn=dask_map, chunk_size=7)
-    finally:
-        client.close()
-        client.cluster.close()
-    assert on_dask == serial
