@@ -92,6 +92,9 @@ def test_stream_stops_along_the_path_and_reports(
         str(path),
         "--overrun",
         "warn",
+        # the signal is what is tested: a loaded machine must not trip the watchdog first
+        "--watchdog-ms",
+        "1000",
         "--timeout",
         "30",
         "--log",
