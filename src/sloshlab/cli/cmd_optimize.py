@@ -152,14 +152,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         choices=["optimise", "trapezoidal", "fixed", "freeform", "ocp"],
         help="FIR law shape: searched ratios, the thesis' T/2,T/4,T/4, --ratios, or "
         "freeform (searched ratios refined with 6 free speed bins; about 3x the cost); "
-        "ocp: optimal control of s_dot^2 on --ocp-knots knots (SLSQP), with the "
+        "ocp: optimal control of s_dot^2 on --ocp-knots knots (COBYLA), with the "
         "rigid-body bound of the path",
     )
     p.add_argument(
-        "--ocp-knots", type=int, default=40, help="--shape ocp: path segments (40)"
+        "--ocp-knots", type=int, default=20, help="--shape ocp: path segments (20)"
     )
     p.add_argument(
-        "--ocp-iterations", type=int, default=30, help="--shape ocp: SLSQP budget (30)"
+        "--ocp-iterations",
+        type=int,
+        default=250,
+        help="--shape ocp: model calls of COBYLA (250)",
     )
     p.add_argument(
         "--ocp-warm-fir",
@@ -487,7 +490,9 @@ def _verify(out: Any, result: Any, tray: Any, robot: str) -> dict[str, Any]:
         why = "; ".join(res.problems) or (film or {}).get("reason", "no film")
         msg = f"--verify: the virtual experiment failed ({camp}): {why}"
         raise ConfigError(msg)
+    w1, c1 = time.perf_counter(), time.process_time()
     m = measure_experiment(folder / film["videos"])
+    w2, c2 = time.perf_counter(), time.process_time()
     if not np.isfinite(m.eta).any():
         msg = f"--verify: no measured height in {folder / film['videos']}"
         raise ConfigError(msg)
@@ -504,6 +509,10 @@ def _verify(out: Any, result: Any, tray: Any, robot: str) -> dict[str, Any]:
     v["campaign"] = str(camp)
     v["wall_s"] = time.perf_counter() - w0
     v["cpu_s"] = time.process_time() - c0
+    # the campaign (plan, stream on the simulated arm, predict, render, measure, compare)
+    # and the second measurement of its videos, for eta_u
+    v["campaign_wall_s"], v["campaign_cpu_s"] = w1 - w0, c1 - c0
+    v["eta_u_measure_wall_s"], v["eta_u_measure_cpu_s"] = w2 - w1, c2 - c1
     return v
 
 
