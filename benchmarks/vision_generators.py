@@ -50,6 +50,18 @@ def _cases() -> dict[str, Callable[[Path], Any]]:
         "cameras 0.10 m": at_height(0.10),
         "cameras 0.16 m": at_height(0.16),
         "cameras 0.20 m": at_height(0.20),
+        "cameras 0.20 m, white table": lambda d: render_experiment(
+            d,
+            left=CameraPlacement(height=0.20, azimuth=-yaw / 2),
+            right=CameraPlacement(height=0.20, azimuth=yaw / 2),
+            lighting=Lighting(table_albedo=(0.8, 0.8, 0.8)),
+        ),
+        "planar, cameras 0.20 m (cross-check)": lambda d: render_experiment(
+            d,
+            left=CameraPlacement(height=0.20, azimuth=-yaw / 2),
+            right=CameraPlacement(height=0.20, azimuth=yaw / 2),
+            sloshing=BesselSloshing(planar=True),
+        ),
         "lighting ramp": lambda d: render_experiment(
             d, lighting=Lighting(ramp_gain=0.65, ramp_temperature=3500.0)
         ),

@@ -150,6 +150,65 @@ def test_path_below_the_surface_matches_brute_force(
     assert got == pytest.approx(want, abs=2e-5)
 
 
+def test_liquid_path_of_camera_rays_matches_brute_force() -> None:
+    # rays from a camera 0.20 m high into the container: the liquid path the renderer
+    # uses (fixed part below the band + the sampled band) against brute-force sampling
+    # of the whole inner chord, found here by its own ray/cylinder quadratic
+    c = s2.Container()
+    sl = s2.BesselSloshing()
+    t = 0.95
+    cam = s2.CameraPlacement(height=0.20, azimuth=-0.6).cam2world(c)
+    rng = np.random.default_rng(1)
+    a = sl.max_height() + 1e-3
+    r = 0.97 * c.radius * np.sqrt(rng.uniform(0, 1, 40))
+    th = rng.uniform(0, 2 * np.pi, 40)
+    targets = np.column_stack(
+        [
+            r * np.cos(th),
+            r * np.sin(th),
+            rng.uniform(c.fill_height - 2 * a, c.fill_height + a, 40),
+        ]
+    )
+    o = np.broadcast_to(cam[:3, 3], targets.shape).copy()
+    d = targets - o
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    band = (c.fill_height - a, c.fill_height + a)
+    card = s2.MarkerCard(center=(0.0, -0.5, -1.0))
+    alpha = np.array([100.0, 0.0, 0.0])
+    _, p0, p1, k, f = s2._scene_radiance(
+        o, d, c, card, s2.Lighting(), s2.Dye(tuple(alpha)), band
+    )
+    k_dry = s2._scene_radiance(o, d, c, card, s2.Lighting(), s2.Dye((0, 0, 0)), band)[3]
+    out = np.empty((len(d), 3), dtype=np.float32)
+    s2._band_radiance(
+        p0.astype(np.float32),
+        p1.astype(np.float32),
+        k.astype(np.float32),
+        f.astype(np.float32),
+        sl.coefficients([t], c),
+        alpha,
+        s2._mode_table(),
+        c.radius,
+        c.fill_height,
+        0.008,
+        out,
+    )
+    got = -np.log((out[:, 0] - f[:, 0]) / k_dry[:, 0]) / alpha[0]
+    for i in range(len(d)):
+        # inner chord: |o_xy + s d_xy| = R, clipped to 0 <= z <= height
+        A = d[i, 0] ** 2 + d[i, 1] ** 2
+        B = o[i, 0] * d[i, 0] + o[i, 1] * d[i, 1]
+        C = o[i, 0] ** 2 + o[i, 1] ** 2 - c.radius**2
+        s0, s1 = (
+            (-B - math.sqrt(B * B - A * C)) / A,
+            (-B + math.sqrt(B * B - A * C)) / A,
+        )
+        zs = sorted([(0.0 - o[i, 2]) / d[i, 2], (c.height - o[i, 2]) / d[i, 2]])
+        s0, s1 = max(s0, zs[0]), min(s1, zs[1])
+        want = _brute_length(o[i] + s0 * d[i], o[i] + s1 * d[i], sl, t, c)
+        assert got[i] == pytest.approx(want, abs=5e-5), i
+
+
 def test_lens_projection_matches_opencv() -> None:
     cv2 = pytest.importorskip("cv2")
     lens = s2.Lens().scaled(640, 360)

@@ -270,6 +270,9 @@ class Lighting:
         Colour temperature at the end of the take [K] (None: constant).
     vignette : float
         Exponent ``k`` of the ``cos(angle)^k`` vignette [-].
+    table_albedo : tuple of float
+        Diffuse RGB reflectance of the table the container stands on (seen behind the
+        liquid by high cameras) [-].
     """
 
     backlight: float = 0.78
@@ -281,6 +284,7 @@ class Lighting:
     ramp_gain: float = 1.0
     ramp_temperature: float | None = None
     vignette: float = 2.5
+    table_albedo: tuple[float, float, float] = (0.40, 0.36, 0.31)
 
 
 @dataclass(frozen=True)
@@ -724,7 +728,7 @@ def _scene_radiance(
         tt = -o[:, 2] / d[:, 2]
     pt = o + np.nan_to_num(tt)[:, None] * d
     on = (tt > 0) & (tt < t_hit) & (pt[:, 1] < y_p)
-    alb = np.array([0.40, 0.36, 0.31])
+    alb = np.asarray(lighting.table_albedo, dtype=np.float64)
     rad[on] = (
         alb[None, :] * irradiance(pt[on], np.array([0.0, 0.0, 1.0]))[:, None] / np.pi
     )
