@@ -1,0 +1,99 @@
+"""The forward edge model end to end, on both synthetic generators, against the targets.
+
+Issue 15's targets: eta RMS <= 0.3 mm and |peak bias| <= 2 % on every generator. Cases
+still short of them are ``xfail(strict=True)`` with the measured figures.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+pytestmark = [pytest.mark.vision, pytest.mark.slow]
+
+RMS_TARGET = 0.3e-3
+PEAK_TARGET = 0.02
+
+
+def _scores(m: Any, truth: np.ndarray) -> tuple[float, float]:
+    ok = np.isfinite(m.eta)
+    assert ok.sum() >= m.eta.size - 8  # a few outlier frames at most
+    rms = float(np.sqrt(np.mean((m.eta[ok] - truth[ok]) ** 2)))
+    return rms, m.peak_eta() / float(truth.max()) - 1.0
+
+
+@pytest.fixture(scope="module")
+def model_gen1(experiment: Any) -> Any:
+    from sloshlab.vision.measure import measure_experiment
+
+    # generator 1 renders a plane surface and writes values proportional to light
+    return measure_experiment(
+        experiment.directory, method="model", shape="plane", transfer="linear"
+    )
+
+
+def test_model_height_rms_meets_the_target_on_generator_1(
+    model_gen1: Any, experiment: Any
+) -> None:
+    rms, _ = _scores(model_gen1, experiment.eta(model_gen1.t))
+    assert rms <= RMS_TARGET
+    cal = model_gen1.info["edge_model"]
+    assert 0.0 <= cal.depth <= 5e-3 and cal.n_frames > 10
+    assert model_gen1.method == "model"
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured: the camera-agreement calibration picks an edge depth of 3.7 mm "
+    "on this take, the peak reads +4.6 % (eta RMS 0.27 mm); with 1 mm it would be "
+    "+0.05 %, with 0 mm -1.6 %",
+)
+def test_model_peak_meets_the_target_on_generator_1(
+    model_gen1: Any, experiment: Any
+) -> None:
+    _, bias = _scores(model_gen1, experiment.eta(model_gen1.t))
+    assert abs(bias) <= PEAK_TARGET
+
+
+def test_model_meets_the_targets_under_a_lighting_ramp(ramp_experiment: Any) -> None:
+    from sloshlab.vision.measure import measure_experiment
+
+    m = measure_experiment(
+        ramp_experiment.directory, method="model", shape="plane", transfer="linear"
+    )
+    rms, bias = _scores(m, ramp_experiment.eta(m.t))
+    assert rms <= RMS_TARGET
+    assert abs(bias) <= PEAK_TARGET
+
+
+@pytest.fixture(scope="module")
+def gen2_measured(gen2_nominal: Any) -> tuple[Any, Any]:
+    from sloshlab.vision.measure import measure_experiment
+
+    d = gen2_nominal.directory
+    return measure_experiment(d, method="model"), measure_experiment(d)
+
+
+def test_model_beats_the_threshold_plane_on_generator_2(
+    gen2_measured: tuple[Any, Any], gen2_nominal: Any
+) -> None:
+    model, plane = gen2_measured
+    rms_model, _ = _scores(model, gen2_nominal.eta(model.t))
+    rms_plane, _ = _scores(plane, gen2_nominal.eta(plane.t))
+    assert rms_model < rms_plane
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured on generator 2's nominal 3-s take (seed 3): eta RMS 0.62 mm, "
+    "peak -2.0 % (the threshold plane: 0.97 mm, +1.5 %); the RMS is 2x the target",
+)
+def test_model_meets_the_targets_on_generator_2(
+    gen2_measured: tuple[Any, Any], gen2_nominal: Any
+) -> None:
+    model, _ = gen2_measured
+    rms, bias = _scores(model, gen2_nominal.eta(model.t))
+    assert rms <= RMS_TARGET
+    assert abs(bias) <= PEAK_TARGET
