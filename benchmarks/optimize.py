@@ -9,13 +9,17 @@ wall and CPU time and the ratio to one batched evaluation of 8 candidate motions
 unit of work of the duration scan), measured in the same process.
 
 Needs the lab data (``SLOSHLAB_SHARED`` or ../shared). Run:
-``python benchmarks/optimize.py [--quick]`` (``--quick``: the thesis law shape only).
+``python benchmarks/optimize.py [--quick] [--shape ocp --ocp-knots N --ocp-iterations K]``
+(``--quick``: the thesis law shape only; ``--shape ocp``: the optimal-control law of
+:mod:`sloshlab.design.ocp`, also printing the rigid-body bound and a CPU profile).
 """
 
 from __future__ import annotations
 
 import argparse
+import cProfile
 import os
+import pstats
 import time
 from pathlib import Path
 
@@ -45,20 +49,35 @@ def main() -> None:
     """Run the benchmark and print the figures."""
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--shape", default="optimise")
+    ap.add_argument("--ocp-knots", type=int, default=20)
+    ap.add_argument("--ocp-iterations", type=int, default=250)
+    ap.add_argument("--ocp-warm-fir", action="store_true")
+    ap.add_argument("--profile", action="store_true", help="print a cProfile summary")
     args = ap.parse_args()
     robot = get_robot("smartsix")
     tray = lab_tray_2025()
     jt = read_joint_csv(ARC)
     path = DesignPath.from_joints(robot, moving_part(jt.q), tray.flange2tcp)
-    opts = DesignOptions(shape="trapezoidal" if args.quick else "optimise")
+    opts = DesignOptions(
+        shape="trapezoidal" if args.quick else args.shape,
+        ocp_knots=args.ocp_knots,
+        ocp_iterations=args.ocp_iterations,
+        ocp_warm_fir=args.ocp_warm_fir,
+    )
     # warm-up (numba compilation) and the unit of work
     cands = [Candidate((1.0 + 0.05 * k, 0.5, 0.5)) for k in range(8)]
     evaluate_candidates(path, tray, cands, opts)
     t0, c0 = time.perf_counter(), time.process_time()
     evaluate_candidates(path, tray, cands, opts)
     unit_wall, unit_cpu = time.perf_counter() - t0, time.process_time() - c0
+    prof = cProfile.Profile() if args.profile else None
     t0, c0 = time.perf_counter(), time.process_time()
+    if prof is not None:
+        prof.enable()
     res = optimize_motion(path, tray, opts)
+    if prof is not None:
+        prof.disable()
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     lab = reference_peaks(robot, jt, tray, opts, name=ARC.name)
     print(f"load average: {os.getloadavg()[0]:.2f}")
@@ -73,12 +92,19 @@ def main() -> None:
     print(
         f"optimum {res.duration:.3f} s; lab's arc {lab['duration_s']:.3f} s; "
         f"unshaped thesis law {res.baseline[1].duration if res.baseline else float('nan'):.3f} s; "
-        f"kinematic bound {res.kinematic_bound:.3f} s"
+        f"kinematic bound {res.kinematic_bound:.3f} s; rigid-body bound "
+        f"{res.rigid_body_bound if res.rigid_body_bound is not None else float('nan'):.3f} s"
+    )
+    print(
+        f"kinematic use of the optimum: speed {res.evaluation.speed_ratio:.3f}, "
+        f"acceleration {res.evaluation.accel_ratio:.3f}"
     )
     for m, p in res.predictions.items():
         print(f"  optimum  {m:9s} peaks [mm]: {np.round(p.peaks * 1e3, 2).tolist()}")
     for m, pk in lab["peaks_mm"].items():
         print(f"  lab's arc {m:9s} peaks [mm]: {np.round(pk, 2).tolist()}")
+    if prof is not None:
+        pstats.Stats(prof).sort_stats("cumulative").print_stats(12)
 
 
 if __name__ == "__main__":

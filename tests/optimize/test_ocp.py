@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -93,7 +94,12 @@ def test_every_knot_law_is_rest_to_rest_monotone_and_consistent(b: list[float]) 
     # closed form), and s_dot^2 at the knots is b
     integral = np.concatenate([[0.0], np.cumsum((sd[1:] + sd[:-1]) / 2 * DT)])
     assert np.abs(integral - s).max() < 2e-2 * max(1.0, float(sd.max()) * DT * 50)
-    np.testing.assert_allclose(np.interp(knots, s, sd**2), law.b, atol=0.05 * max(b))
+    # at each knot time (the cumulative segment durations) the speed is sqrt(b), to
+    # within one sample of the constant path acceleration
+    tk = np.concatenate([[0.0], np.cumsum(law.durations)])
+    k = np.minimum(np.round(tk / DT).astype(int), s.shape[0] - 1)
+    tol = float(np.abs(sdd).max()) * DT * 0.5 + 1e-9
+    assert (np.abs(sd[k[:-1]] - np.sqrt(law.b[:-1])) <= tol).all()
     # scaling b by lam divides the duration by sqrt(lam)
     assert law.scaled(4.0).total == pytest.approx(law.total / 2.0, rel=1e-12)
 
@@ -126,7 +132,7 @@ OPTS = DesignOptions(
     shape="ocp",
     settle=0.6,
     ocp_knots=8,
-    ocp_iterations=4,
+    ocp_iterations=40,
 )
 
 
@@ -169,3 +175,38 @@ def test_bad_ocp_options_raise_config_errors() -> None:
         DesignOptions(shape="ocp", ocp_knots=2)
     with pytest.raises(ConfigError, match="ocp_fd_step must be in"):
         DesignOptions(shape="ocp", ocp_fd_step=0.0)
+
+
+def test_lab_arc_ocp_duration_is_pinned_and_holds_under_multimode(
+    matrix_dir: Path,
+) -> None:
+    """The lab's arc problem with the default OCP (20 knots, 250 COBYLA calls).
+
+    Measured 2.060 s (docs/notes/issue-13.md); the lab's motion is 1.842 s, and it
+    exceeds 15 mm under multimode. Peaks are re-predicted from the written joints.
+    """
+    from sloshlab.design.report import moving_part
+    from sloshlab.sloshing.tray import lab_tray_2025, tray_motions_batch
+    from sloshlab.trajectory.io import read_joint_csv
+
+    name = "TO_arc_0.015eta_lim_4containers_180_deg"
+    jt = read_joint_csv(matrix_dir / "motions" / "multicontainer_2025" / f"{name}.csv")
+    robot = get_robot("smartsix")
+    tray = lab_tray_2025()
+    path = DesignPath.from_joints(robot, moving_part(jt.q), tray.flange2tcp)
+    opts = DesignOptions(shape="ocp")
+    res = optimize_motion(path, tray, opts, baseline=False)
+    assert res.duration <= 2.10
+    assert res.rigid_body_bound is not None
+    assert 1.40 <= res.rigid_body_bound <= 1.52
+    # independent re-prediction from the written joints, multimode and NL2
+    from sloshlab.sloshing.tray import predict_trays
+
+    q = np.vstack([res.q, np.repeat(res.q[-1:], int(round(opts.settle / DT)), axis=0)])
+    t = np.arange(q.shape[0]) * DT
+    ms = tray_motions_batch(t, (robot.fk(q) @ tray.flange2tcp)[None], tray)
+    for model in ("multimode", "NL2"):
+        peaks = predict_trays(ms, tray, model)[0].peaks
+        assert peaks.max() <= 0.015 - opts.margin + 1e-6, (model, peaks)
+    rep = check_joint_trajectory(robot, res.t, res.q, safety_factor=1.0)
+    assert rep.ok, rep.failures

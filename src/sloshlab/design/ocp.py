@@ -486,28 +486,50 @@ def ocp_optimize(
 
     y_lo, y_hi = math.log(_X_MIN), math.log(10.0)
     y0 = np.log(np.clip(np.asarray(best[0].b)[1:-1] / ref, _X_MIN, 10.0))
-    res = minimize(
-        fun,
-        y0,
-        jac=True,
-        method="SLSQP",
-        bounds=[(y_lo, y_hi)] * (n - 2),
-        constraints=[
-            {
-                "type": "ineq",
-                "fun": lambda y: c - Ai @ np.exp(y),
-                "jac": lambda y: -Ai * np.exp(y)[None, :],
+    if opts.ocp_solver == "cobyla":
+        # derivative-free, with its own trust region (rhobeg in log s_dot^2); one
+        # model call per point
+        def kin(y: NDArray[np.float64]) -> NDArray[np.float64]:
+            return np.atleast_1d(float(((c - Ai @ np.exp(y)) / c).min()))
+
+        res = minimize(
+            lambda y: fun(y)[0],
+            y0,
+            method="COBYLA",
+            bounds=[(y_lo, y_hi)] * (n - 2),
+            constraints=[
+                {"type": "ineq", "fun": kin},
+                {"type": "ineq", "fun": slosh},
+            ],
+            options={
+                "maxiter": opts.ocp_iterations,
+                "rhobeg": opts.ocp_trust_radius,
+                "tol": 1e-3,
             },
-            {"type": "ineq", "fun": slosh, "jac": slosh_jac},
-        ],
-        options={"maxiter": opts.ocp_iterations, "ftol": 1e-4},
-        callback=lambda y: log.debug(
-            "SLSQP iterate: %.3f s, sloshing log-margin %.4f",
-            fun(y)[0],
-            float(slosh(y).min()),
-        ),
-    )
-    log.info("SLSQP: %s (%d iterations)", res.message, res.nit)
+        )
+    else:
+        res = minimize(
+            fun,
+            y0,
+            jac=True,
+            method="SLSQP",
+            bounds=[(y_lo, y_hi)] * (n - 2),
+            constraints=[
+                {
+                    "type": "ineq",
+                    "fun": lambda y: c - Ai @ np.exp(y),
+                    "jac": lambda y: -Ai * np.exp(y)[None, :],
+                },
+                {"type": "ineq", "fun": slosh, "jac": slosh_jac},
+            ],
+            options={"maxiter": opts.ocp_iterations, "ftol": 1e-4},
+            callback=lambda y: log.debug(
+                "SLSQP iterate: %.3f s, sloshing log-margin %.4f",
+                fun(y)[0],
+                float(slosh(y).min()),
+            ),
+        )
+    log.info("%s: %s (%d evaluations)", opts.ocp_solver, res.message, res.nfev)
     cands = [(best[1].duration, best[0], best[1]), *record]
     try:  # the last iterate, scaled to the feasibility boundary
         last = shortest_scaling(path, tray, opts, law_of(np.asarray(res.x)), counter)

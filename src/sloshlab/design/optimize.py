@@ -322,7 +322,7 @@ class DesignOptions:
         piecewise-constant speed over ``freeform_bins`` equal parts of the first stage
         (:attr:`Candidate.steps`), refined with Nelder-Mead from the ratio optimum;
         ``"ocp"``: the minimum-time free-form law of :mod:`sloshlab.design.ocp`
-        (SLSQP over ``s_dot^2`` on ``ocp_knots`` segments).
+        (``s_dot^2`` on ``ocp_knots`` segments, ``ocp_solver``).
     ratios : tuple of 2 float
         ``(r2, r3)`` for ``shape="fixed"``; stage durations ``T1, r2 T1, r3 T1``.
     ratio_bounds : tuple of 2 float
@@ -344,10 +344,17 @@ class DesignOptions:
         free-form refinement.
     ocp_knots, ocp_iterations : int
         ``shape="ocp"`` (:mod:`sloshlab.design.ocp`): number of path segments N of
-        the knot law and SLSQP iteration budget.
+        the knot law and the solver's budget (see ``ocp_solver``).
     ocp_fd_step : float
         Finite-difference step of the sloshing Jacobian in ``log(s_dot^2)`` at each
         knot.
+    ocp_solver : {"slsqp", "cobyla"}
+        ``"slsqp"``: SLSQP with the batched finite-difference Jacobian (iteration
+        budget ``ocp_iterations``); ``"cobyla"``: derivative-free COBYLA (budget
+        ``ocp_iterations`` model calls, initial trust radius ``ocp_trust_radius`` in
+        ``log(s_dot^2)``).
+    ocp_trust_radius : float
+        See ``ocp_solver``.
     ocp_warm_fir : bool
         Also warm-start the optimal control from the FIR ratio optimum (its
         differential evolution first); the shorter of the two is returned.
@@ -373,10 +380,12 @@ class DesignOptions:
     freeform_bins: int = 6
     freeform_evaluations: int = 120
     seed: int = 0
-    ocp_knots: int = 40
-    ocp_iterations: int = 30
-    ocp_fd_step: float = 0.01
+    ocp_knots: int = 20
+    ocp_iterations: int = 250
+    ocp_fd_step: float = 1e-4
     ocp_warm_fir: bool = False
+    ocp_solver: str = "cobyla"
+    ocp_trust_radius: float = 0.1
 
     def __post_init__(self) -> None:
         for m in (self.model, *self.check_models):
@@ -416,6 +425,12 @@ class DesignOptions:
             raise ConfigError(msg)
         if not (self.ocp_knots >= 4 and self.ocp_iterations >= 1):
             msg = "ocp_knots must be >= 4 and ocp_iterations >= 1"
+            raise ConfigError(msg)
+        if self.ocp_solver not in ("slsqp", "cobyla"):
+            msg = f"ocp_solver must be 'slsqp' or 'cobyla', got {self.ocp_solver!r}"
+            raise ConfigError(msg)
+        if not (math.isfinite(self.ocp_trust_radius) and self.ocp_trust_radius > 0):
+            msg = f"ocp_trust_radius must be > 0, got {self.ocp_trust_radius!r}"
             raise ConfigError(msg)
         if not (math.isfinite(self.ocp_fd_step) and 0 < self.ocp_fd_step < 1):
             msg = f"ocp_fd_step must be in (0, 1), got {self.ocp_fd_step!r}"
