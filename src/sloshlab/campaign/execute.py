@@ -200,6 +200,28 @@ def _stream(
     return res, np.array(cmd).reshape(-1, 6), np.array(ach).reshape(-1, 6)
 
 
+def _move_to_start(
+    ex: _Executor, robot: Any, start_q: Any, item: WorkItem, what: str
+) -> Any:
+    """Stream a generated joint move from where the arm is to ``start_q``; return it."""
+    from sloshlab.trajectory import plan_joint_move
+
+    mv = plan_joint_move(
+        robot, ex.q_now(), start_q, item.move_duration, safety_factor=MOVE_SAFETY_FACTOR
+    )
+    _stream(
+        ex,
+        robot,
+        mv.t,
+        mv.q,
+        role="move",
+        safety_factor=MOVE_SAFETY_FACTOR,
+        what=f"{item.label}: {what}",
+        overrun=item.overrun,
+    )
+    return mv
+
+
 def executed_key(item: WorkItem, plan: dict[str, Any]) -> str:
     """Return the key of an item's execution (plan, backend, moves, settle)."""
     return stage_key(
@@ -276,7 +298,6 @@ def execute_item(
         store.save("execute", key, meta_none, {"t": t, "q_cmd": q, "q": q})
         return {**meta_none, "key": key}
     from sloshlab.simulation.simulate import tracking_error
-    from sloshlab.trajectory import plan_joint_move
 
     t_wall = time.perf_counter()
     ex: _Executor = (
@@ -287,23 +308,7 @@ def execute_item(
     log_path = Path(item.out) / "logs" / f"{item.label}.mcap"
     meta: dict[str, Any] = {"motion": item.motion, "backend": item.backend}
     try:
-        mv = plan_joint_move(
-            robot,
-            ex.q_now(),
-            start_q,
-            item.move_duration,
-            safety_factor=MOVE_SAFETY_FACTOR,
-        )
-        _stream(
-            ex,
-            robot,
-            mv.t,
-            mv.q,
-            role="move",
-            safety_factor=MOVE_SAFETY_FACTOR,
-            what=f"{item.label}: move to the start",
-            overrun=item.overrun,
-        )
+        mv = _move_to_start(ex, robot, start_q, item, "move to the start")
         ex.hold(PRE_REST)
         from sloshlab.execution.log import ExperimentLog
 
@@ -324,23 +329,7 @@ def execute_item(
             log.write_stats(res, None, STREAM_DT)
         tmp_log.replace(log_path)
         t_set, q_set = ex.hold(item.settle)
-        rv = plan_joint_move(
-            robot,
-            ex.q_now(),
-            start_q,
-            item.move_duration,
-            safety_factor=MOVE_SAFETY_FACTOR,
-        )
-        _stream(
-            ex,
-            robot,
-            rv.t,
-            rv.q,
-            role="move",
-            safety_factor=MOVE_SAFETY_FACTOR,
-            what=f"{item.label}: return to the start",
-            overrun=item.overrun,
-        )
+        rv = _move_to_start(ex, robot, start_q, item, "return to the start")
     except KeyboardInterrupt:
         ex.close()
         raise
