@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from sloshlab._optional import require
 from sloshlab.errors import ConfigError
 
 __all__ = [
@@ -183,7 +184,7 @@ def read_params_file(path: str | Path, node_name: str) -> dict[str, Any]:
     ConfigError
         A missing or unreadable file, or a file that is not a mapping of node sections.
     """
-    import yaml
+    yaml = require("yaml", extra="ros", purpose="ROS parameter files")
 
     p = Path(path)
     try:
@@ -223,7 +224,7 @@ def read_params_file(path: str | Path, node_name: str) -> dict[str, Any]:
 
 
 def _yaml_value(text: str) -> Any:
-    import yaml
+    yaml = require("yaml", extra="ros", purpose="ROS parameter values (-p name:=value)")
 
     try:
         return yaml.safe_load(text)
