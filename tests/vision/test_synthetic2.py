@@ -115,20 +115,22 @@ def _brute_length(
 
 @settings(max_examples=25, deadline=None)
 @given(
-    st.floats(-0.9, 0.9),
-    st.floats(-0.9, 0.9),
-    st.floats(-0.9, 0.9),
-    st.floats(-0.9, 0.9),
+    st.floats(0.0, 1.0),
+    st.floats(0.0, 2 * np.pi),
+    st.floats(0.0, 1.0),
+    st.floats(0.0, 2 * np.pi),
     st.floats(0.55, 3.0),
 )
 def test_path_below_the_surface_matches_brute_force(
-    x0: float, y0: float, x1: float, y1: float, t: float
+    r0: float, th0: float, r1: float, th1: float, t: float
 ) -> None:
+    # segments inside the container (the surface is defined for r <= R only)
     c = s2.Container()
     sl = s2.BesselSloshing()
     R, h0, a = c.radius, c.fill_height, sl.max_height() + 1e-3
-    p0 = np.array([x0 * R, y0 * R, h0 - a], dtype=np.float32)
-    p1 = np.array([x1 * R, y1 * R, h0 + a], dtype=np.float32)
+    q0, q1 = 0.995 * R * math.sqrt(r0), 0.995 * R * math.sqrt(r1)
+    p0 = np.array([q0 * math.cos(th0), q0 * math.sin(th0), h0 - a], dtype=np.float32)
+    p1 = np.array([q1 * math.cos(th1), q1 * math.sin(th1), h0 + a], dtype=np.float32)
     alpha = np.array([100.0, 0.0, 0.0])
     out = np.empty((1, 3), dtype=np.float32)
     one = np.ones((1, 3), dtype=np.float32)

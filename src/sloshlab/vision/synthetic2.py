@@ -635,6 +635,30 @@ def _band_radiance(
         out[r, 2] = f[r, 2] + k[r, 2] * t2 / n_sub
 
 
+@njit(cache=True, fastmath=True)
+def _expose(
+    lin: NDArray[np.float32],
+    vignette: NDArray[np.float32],
+    gain: NDArray[np.float32],
+    noise: NDArray[np.float32],
+    read2: float,
+    scale: float,
+    lut: NDArray[np.uint8],
+    out: NDArray[np.uint8],
+) -> None:  # pragma: no cover - compiled
+    # electrons e = lin * vignette * gain (gain = lamp colour x full well), plus shot and
+    # read noise sqrt(e + read^2) * N(0, 1); then the sRGB lookup table on e * scale
+    n_lut = lut.shape[0]
+    for i in range(lin.shape[0]):
+        for j in range(lin.shape[1]):
+            v = vignette[i, j, 0]
+            for ch in range(3):
+                e = max(lin[i, j, ch] * v * gain[ch], 0.0)
+                e += math.sqrt(e + read2) * noise[i, j, ch]
+                q = min(max(e * scale, 0.0), n_lut - 1.0)
+                out[i, j, ch] = lut[int(q)]
+
+
 def _mode_table(n: int = 2048, *, planar: bool = False) -> NDArray[np.float64]:
     rho = np.linspace(0.0, 1.0, n + 1)
     if planar:
@@ -1130,6 +1154,7 @@ def render_experiment(
     noise_pool = [rng.standard_normal((H, W, 3)).astype(np.float32) for _ in range(6)]
     lut_n = 4096
     lut = np.round(255 * srgb_encode(np.linspace(0, 1, lut_n))).astype(np.uint8)
+    rgb = np.empty((H, W, 3), dtype=np.uint8)
     m2w = card.marker2world()
     poses: dict[str, NDArray[np.float64]] = {}
     for name, pl, shift in (("left", left, 0.0), ("right", right, offset)):
@@ -1151,13 +1176,16 @@ def render_experiment(
                     - lighting.temperature
                 )
                 col = (gain * _planck_rgb(temp)).astype(np.float32)
-                e = lin * view.vignette * (col * sensor.full_well)[None, None, :]
-                e += (
-                    np.sqrt(np.maximum(e, 0) + sensor.read_noise**2)
-                    * noise_pool[int(rng.integers(len(noise_pool)))]
+                _expose(
+                    lin,
+                    view.vignette,
+                    (col * sensor.full_well).astype(np.float32),
+                    noise_pool[int(rng.integers(len(noise_pool)))],
+                    float(sensor.read_noise**2),
+                    (lut_n - 1) / sensor.full_well,
+                    lut,
+                    rgb,
                 )
-                idx = np.clip(e * ((lut_n - 1) / sensor.full_well), 0, lut_n - 1)
-                rgb = lut[idx.astype(np.int32)]
                 frame = av.VideoFrame.from_ndarray(
                     np.ascontiguousarray(rgb), format="rgb24"
                 )
