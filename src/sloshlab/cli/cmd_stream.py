@@ -9,6 +9,7 @@ from sloshlab.cli._common import (
     add_robot_argument,
     add_safety_factor_argument,
 )
+from sloshlab.execution.core import DRIVER_ALARM_TOPIC
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -57,11 +58,11 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--state-topic", help="override the joint-state topic")
     p.add_argument(
         "--alarm-topic",
-        default="/comau_smart_six/alarms",
+        default=DRIVER_ALARM_TOPIC,
         metavar="TOPIC",
         help="the driver's std_msgs/String alarms (ROS 1 and DDS driver mode; default "
-        "/comau_smart_six/alarms): an alarm during the stream aborts it and fails the "
-        "run; '' = do not watch",
+        f"{DRIVER_ALARM_TOPIC}, relative as the driver's): an alarm during the stream "
+        "aborts it and fails the run; '' = do not watch",
     )
     p.add_argument(
         "--overrun",
