@@ -324,7 +324,7 @@ def test_rest_frames_read_zero(nominal: tuple[Any, Any]) -> None:
 @pytest.mark.xfail(
     strict=True,
     reason="issue 15 item 1 (forward model of the edge): today's fixed-threshold edge "
-    "gives eta RMS 0.96 mm (p90 1.96 mm, max 3.05 mm) on this 640x360 take",
+    "gives eta RMS 0.96 mm (p90 1.92 mm, max 3.05 mm) on this 640x360 take",
 )
 def test_eta_rms_meets_the_target(nominal: tuple[Any, Any]) -> None:
     err, _, _ = _errors(nominal)
@@ -332,7 +332,7 @@ def test_eta_rms_meets_the_target(nominal: tuple[Any, Any]) -> None:
 
 
 def test_peak_bias_meets_the_target(nominal: tuple[Any, Any]) -> None:
-    # met today with little margin: +1.9 % on this take (+2.1 % with seed 0, and -9.8 %
+    # met today with little margin: +1.8 % on this take (+2.2 % with seed 0, and -8.9 %
     # when the same wall motion is a plane: two edge biases of opposite sign cancel)
     _, peak, peak_true = _errors(nominal)
     assert abs(peak - peak_true) / peak_true <= 0.02
