@@ -43,6 +43,26 @@ def test_measure_cli_writes_csv_and_plot(
     assert "wrote" in capsys.readouterr().out
 
 
+def test_measure_cli_model_method_with_a_fixed_edge_depth(
+    tmp_path: Path, experiment: Any
+) -> None:
+    from sloshlab.cli.main import main
+
+    out = tmp_path / "model.csv"
+    args = ["measure", str(experiment.directory), "-o", str(out), "--no-progress"]
+    args += ["--method", "model", "--shape", "plane", "--transfer", "linear"]
+    assert main([*args, "--edge-depth-mm", "1.0"]) == 0
+    with out.open() as f:
+        rows = list(csv.DictReader(f))
+    t = np.array([float(r["t"]) for r in rows])
+    eta = np.array([float(r["eta"]) for r in rows])
+    ok = np.isfinite(eta)
+    assert np.sqrt(np.mean((eta[ok] - experiment.eta(t[ok])) ** 2)) <= 0.3e-3
+    bad = tmp_path / "bad.csv"
+    assert main([*args, "--edge-depth-mm", "-1", "-o", str(bad)]) == 1
+    assert not bad.exists()
+
+
 def test_measure_cli_error_is_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
