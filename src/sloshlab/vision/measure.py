@@ -309,10 +309,9 @@ def container_frame(
     ref = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
     x = ref - (ref @ z) * z
     x /= np.linalg.norm(x)
-    T = np.eye(4)
-    T[:3, :3] = np.stack([x, np.cross(z, x), z], axis=1)
-    T[:3, 3] = np.asarray(bottom_center, dtype=np.float64)
-    return T
+    from sloshlab.frames import transform_from
+
+    return transform_from(np.stack([x, np.cross(z, x), z], axis=1), bottom_center)
 
 
 # ----------------------------------------------------------------- camera pass
