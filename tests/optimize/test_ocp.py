@@ -210,3 +210,31 @@ def test_lab_arc_ocp_duration_is_pinned_and_holds_under_multimode(
         assert peaks.max() <= 0.015 - opts.margin + 1e-6, (model, peaks)
     rep = check_joint_trajectory(robot, res.t, res.q, safety_factor=1.0)
     assert rep.ok, rep.failures
+
+
+def test_cli_shape_ocp_writes_the_knot_law_and_the_rigid_body_bound(
+    tmp_path: Path,
+) -> None:
+    import json
+
+    from sloshlab.cli.main import main
+    from sloshlab.trajectory.io import read_joint_csv
+
+    u = np.linspace(0.0, 1.0, 150)[:, None]
+    q = Q_START + u * np.array([-0.6, 0.0, 0.0, 0.0, 0.0, -0.1])
+    f = tmp_path / "path_joint.csv"
+    np.savetxt(f, q, delimiter=";")
+    out = tmp_path / "out"
+    args = ["optimize", str(f), "--joints", "--model", "L2", "--check-model", "none"]
+    args += ["--radius-m", "0.035", "--fill-height-m", "0.049", "--eta-lim-mm", "3"]
+    args += ["--shape", "ocp", "--ocp-knots", "6", "--ocp-iterations", "20"]
+    assert main([*args, "--settle-s", "0.6", "-o", str(out)]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["law"]["shape"] == "ocp" and len(s["law"]["ocp_knots_s"]) == 7
+    b = s["law"]["ocp_sdot_squared_1_s2"]
+    assert b[0] == 0.0 and b[-1] == 0.0 and min(b[1:-1]) > 0.0
+    assert s["rigid_body_bound_s"] <= s["duration_s"] <= s["unshaped_duration_s"] + 1e-9
+    assert s["containers"][0]["peak_pred_mm"] <= 3.0 - 0.5 + 1e-9
+    jt = read_joint_csv(out / "joints.csv")
+    assert jt.t[-1] == pytest.approx(s["duration_s"])
+    assert "rigid-body bound of this path" in (out / "report.md").read_text()
