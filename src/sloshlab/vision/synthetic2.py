@@ -17,12 +17,19 @@ How to use
     err = m.eta - exp.eta(m.t)          # the ground truth at the left frame times [m]
 
 ``exp.directory`` also holds ``truth.csv`` (``t,eta,...``, SI units, left-camera frame
-times). Options: ``left=CameraPlacement(height=0.06)`` (camera height above the table,
-the container stands on the table), ``yaw`` between the cameras,
-``dye=Dye().scaled(3.0)`` (a higher concentration), ``lighting=Lighting(ramp_gain=0.7,
-ramp_temperature=3800.0)`` (brightness and colour temperature drift over the take),
-``sloshing=BesselSloshing(amplitude1=0.003)`` (small amplitude),
-``resolution=(1920, 1080)``, ``bitrate`` [bit/s], ``sensor=Sensor(blur_samples=4)``.
+times). Options:
+
+* ``camera_height=0.06`` (both cameras, above the table the container stands on; the
+  rest surface is at 0.072 m), ``yaw`` between them, or full placements
+  ``left=CameraPlacement(height=..., distance=..., azimuth=...)`` and ``right=...``;
+* ``dye=Dye().scaled(3.0)`` (a higher concentration);
+* ``lighting=Lighting(ramp_gain=0.65, ramp_temperature=3500.0)`` (brightness and colour
+  temperature drift over the take), ``Lighting(table_albedo=(0.8, 0.8, 0.8))``;
+* ``sloshing=BesselSloshing(amplitude1=0.003, amplitude2=0.0004)`` (small amplitude),
+  ``BesselSloshing(planar=True)`` (the same wall motion as a plane, a cross-check);
+* ``resolution=(1920, 1080)``, ``bitrate`` [bit/s], ``sensor=Sensor(blur_samples=4)``.
+
+``python benchmarks/vision_generators.py`` measures the standard cases and prints a table.
 
 The scene (world frame: z up, the container's bottom centre at the origin, the cameras on
 the -y side)
@@ -1032,6 +1039,7 @@ def render_experiment(
     left: CameraPlacement | None = None,
     right: CameraPlacement | None = None,
     yaw: float = math.radians(70.0),
+    camera_height: float | None = None,
     lens: Lens | None = None,
     container: Container | None = None,
     sloshing: BesselSloshing | None = None,
@@ -1062,6 +1070,8 @@ def render_experiment(
         ``-yaw/2`` and ``+yaw/2``. A placement given without an azimuth keeps 0.
     yaw : float
         Angle between the default cameras [rad].
+    camera_height : float, optional
+        Height of the default cameras above the table [m] (default 0.115).
     lens : Lens, optional
         The 1920x1080 lens of both cameras.
     container, sloshing, dye, lighting, sensor, marker : optional
@@ -1129,7 +1139,8 @@ def render_experiment(
             f"{container.height * 1e3:.1f} mm)"
         )
         raise ConfigError(msg)
-    left = left or CameraPlacement(azimuth=-yaw / 2)
+    height = CameraPlacement.height if camera_height is None else camera_height
+    left = left or CameraPlacement(height=height, azimuth=-yaw / 2)
     right = right or CameraPlacement(
         height=left.height, distance=left.distance, azimuth=yaw / 2
     )
