@@ -40,7 +40,8 @@ def test_headerless_file_and_forced_modes(tmp_path: Path) -> None:
     ("text", "kwargs", "match"),
     [
         ("", {}, "file is empty"),
-        ("a,b\n1,2\n3\n", {}, "row 3 has 1 columns but row 2 has 2"),
+        ("a,b\n1,2\n3\n", {}, r"row 3 has 1 columns but row 1 \(the header\) has 2"),
+        ("1,2\n3\n", {}, "row 2 has 1 columns but row 1 has 2"),
         ("a,b\n1\n", {}, r"row 2 has 1 columns but row 1 \(the header\) has 2"),
         ("1;2;3\n", {"n_columns": (2,)}, "row 1 has 3 columns; expected 2"),
         ("a,b,c\n1,2\n", {"n_columns": (2,)}, r"row 1 \(the header\) has 3 names"),

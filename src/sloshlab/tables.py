@@ -267,10 +267,10 @@ def read_table(
             )
             raise DataFileError(msg)
         # every row as wide as the first; without n_columns, as wide as the header
-        if rows:
-            width, ref, what = len(rows[0]), lines[0], ""
-        elif names is not None and n_columns is None:
+        if names is not None and n_columns is None:
             width, ref, what = len(names), first_no, " (the header)"
+        elif rows:
+            width, ref, what = len(rows[0]), lines[0], ""
         else:
             width = len(fields)
         if len(fields) != width:

@@ -127,3 +127,29 @@ def test_compiled_input_staging_matches_model_inputs() -> None:
     out = np.empty((m.n_steps, 13))
     fill_inputs(m, out)
     np.testing.assert_allclose(out, m.model_inputs(), rtol=0, atol=1e-15)
+
+
+def test_rk4_drivers_share_one_broadcast_rule() -> None:
+    # the serial driver (B < 8) and the parallel one (B >= 8) index shared (1-row) and
+    # per-member operands alike: member k of a batch of 9 equals member k of a batch of 3
+    from sloshlab.errors import ShapeError
+    from sloshlab.sloshing._specs import _SPECS, _params
+    from sloshlab.sloshing.integrate import MODEL_IDS, rk4_batch
+
+    t = np.arange(0.0, 1.0, 0.002)
+    acc = np.zeros((t.size, 3))
+    acc[:, 0] = np.sin(2 * np.pi * t)
+    U = motion_from_arrays(t, acc).model_inputs()[None]
+    spec = _SPECS["NL2"]
+    P = np.stack(
+        [_params(spec, Container(radius=0.04 + 0.002 * k))[0] for k in range(9)]
+    )
+    mid = MODEL_IDS[spec.rhs]
+    big, _ = rk4_batch(mid, 0.0, 0.002, U, np.zeros((9, 6)), P, n_check=2, limit=1.0)
+    small, _ = rk4_batch(
+        mid, 0.0, 0.002, U, np.zeros((3, 6)), P[:3], n_check=2, limit=1.0
+    )
+    np.testing.assert_array_equal(big[:3], small)
+    assert np.abs(big[0] - big[8]).max() > 0  # the members differ: P is per member
+    with pytest.raises(ShapeError, match="P has 2 rows"):
+        rk4_batch(mid, 0.0, 0.002, U, np.zeros((3, 6)), P[:2], n_check=2, limit=1.0)

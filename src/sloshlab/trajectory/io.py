@@ -20,7 +20,7 @@ a header; :func:`read_joint_csv` returns the one joint type,
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -100,7 +100,9 @@ def _read_table(
     """
     table = read_table(path, n_columns=n_expected)
     header = None if table.header is None else [h.lower() for h in table.header]
-    return table.numbers(), header, table.lines, table.first_line
+    # cells are named by column number (1-based) in the messages, header or not
+    values = replace(table, header=None).numbers()
+    return values, header, table.lines, table.first_line
 
 
 def _check_bound(
