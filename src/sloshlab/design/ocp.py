@@ -41,6 +41,9 @@ from numpy.typing import NDArray
 from sloshlab.errors import LimitError
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+    from typing import TypeAlias
+
     from sloshlab.design.optimize import (
         DesignOptions,
         DesignPath,
@@ -48,6 +51,9 @@ if TYPE_CHECKING:
         _Counter,
     )
     from sloshlab.sloshing.tray import Tray
+
+    #: Evaluates laws on one problem (path, tray, options bound).
+    Evaluate: TypeAlias = "Callable[[Sequence[KnotLaw]], list[Evaluation]]"
 
 __all__ = ["KnotLaw", "knot_law_from_profile", "ocp_optimize", "rigid_body_bound"]
 
@@ -212,10 +218,10 @@ def _accel_limits(path: DesignPath, opts: DesignOptions) -> NDArray[np.float64] 
 
 def _kin_fix(path: DesignPath, law: KnotLaw, opts: DesignOptions) -> KnotLaw:
     """Scale ``b`` so that the sampled motion respects the joint limits exactly."""
-    from sloshlab.design.optimize import _kinematics, _realise
-
-    mo = _realise(path, [law], opts, settle=0.0)
-    vr, ar, _ok = _kinematics(path, mo.q[0], mo.qd[0], mo.qdd[0], opts)
+    _q, qd, qdd = path.joints(*law.profile(opts.dt))
+    vr = float((np.abs(qd) / (path.robot.velocity_limits / opts.speed_factor)).max())
+    acc = _accel_limits(path, opts)
+    ar = 0.0 if acc is None else float((np.abs(qdd) / acc).max())
     worst = max(vr**2, ar)
     return law.scaled(0.9995 / worst) if worst > 0.9995 else law
 
@@ -311,12 +317,15 @@ def _log_margins(
 
 def shortest_scaling(
     path: DesignPath,
-    tray: Tray,
+    evaluate: Evaluate,
     opts: DesignOptions,
     law: KnotLaw,
     counter: _Counter,
 ) -> tuple[KnotLaw, Evaluation]:
     """Shortest feasible ``lambda``-scaling of a law shape (grid scan + brentq).
+
+    ``evaluate`` evaluates laws on the problem (``evaluate_candidates`` with the path,
+    tray and options bound).
 
     Returns
     -------
@@ -328,8 +337,6 @@ def shortest_scaling(
         No feasible scaling up to 30 times the kinematic duration.
     """
     from scipy.optimize import brentq
-
-    from sloshlab.design.optimize import evaluate_candidates
 
     law = _kin_fix(path, law, opts)
     t0 = law.total
@@ -343,7 +350,7 @@ def shortest_scaling(
     lo = t0
     for _block in range(8):
         totals = [lo * (1 + step) ** k for k in range(8)]
-        evs = evaluate_candidates(path, tray, [at(x) for x in totals], opts)
+        evs = evaluate([at(x) for x in totals])
         counter.n += len(totals)
         for x, ev in zip(totals, evs, strict=True):
             if ev.feasible:
@@ -352,7 +359,7 @@ def shortest_scaling(
 
                 def h(total: float) -> float:
                     counter.n += 1
-                    e = evaluate_candidates(path, tray, [at(total)], opts)[0]
+                    e = evaluate([at(total)])[0]
                     return e.margin
 
                 a = prev[0]
@@ -362,7 +369,7 @@ def shortest_scaling(
                     root = x
                 for y in (root, root + dt, root + 3 * dt):
                     if a < y < x:
-                        e = evaluate_candidates(path, tray, [at(y)], opts)[0]
+                        e = evaluate([at(y)])[0]
                         counter.n += 1
                         if e.feasible:
                             return at(y), e
@@ -381,6 +388,7 @@ def shortest_scaling(
 def ocp_optimize(
     path: DesignPath,
     tray: Tray,
+    evaluate: Evaluate,
     opts: DesignOptions,
     warm: Sequence[KnotLaw],
     bound: KnotLaw,
@@ -392,6 +400,8 @@ def ocp_optimize(
     ----------
     path : DesignPath
     tray : Tray
+    evaluate : callable
+        ``evaluate(laws) -> list of Evaluation`` on this path, tray and options.
     opts : DesignOptions
         ``ocp_knots``, ``ocp_iterations``, ``ocp_fd_step`` set the problem size.
     warm : sequence of KnotLaw
@@ -409,8 +419,6 @@ def ocp_optimize(
     """
     from scipy.optimize import minimize
 
-    from sloshlab.design.optimize import _limits, evaluate_candidates
-
     knots = np.asarray(bound.knots)
     n = knots.shape[0]
     ds = np.diff(knots)
@@ -422,7 +430,7 @@ def ocp_optimize(
         wb[1:-1] = np.maximum(wb[1:-1], _X_MIN * ref)
         starts.append(
             shortest_scaling(
-                path, tray, opts, KnotLaw(tuple(knots), tuple(wb)), counter
+                path, evaluate, opts, KnotLaw(tuple(knots), tuple(wb)), counter
             )
         )
     best = min(starts, key=lambda le: le[1].duration)
@@ -436,7 +444,9 @@ def ocp_optimize(
         0.998,
     )
     Ai = A[:, 1:-1] * ref
-    lim = _limits(tray, opts)
+    lim = np.array(
+        [opts.eta_lim if c.eta_lim is None else c.eta_lim for c in tray.containers]
+    )
     margin = opts.margin
     h = opts.ocp_fd_step
     cache: dict[bytes, NDArray[np.float64]] = {}
@@ -458,7 +468,7 @@ def ocp_optimize(
     def slosh(y: NDArray[np.float64]) -> NDArray[np.float64]:
         key = y.tobytes()
         if key not in cache:
-            ev = evaluate_candidates(path, tray, [law_of(y)], opts)[0]
+            ev = evaluate([law_of(y)])[0]
             counter.n += 1
             note(y, ev)
         return cache[key]
@@ -469,7 +479,7 @@ def ocp_optimize(
             yi = y.copy()
             yi[i] += h if yi[i] + h <= y_hi else -h
             ys.append(yi)
-        evs = evaluate_candidates(path, tray, [law_of(v) for v in ys], opts)
+        evs = evaluate([law_of(v) for v in ys])
         counter.n += len(ys)
         g0 = note(y, evs[0])
         J = np.empty((g0.shape[0], n - 2))
@@ -532,12 +542,14 @@ def ocp_optimize(
     log.info("%s: %s (%d evaluations)", opts.ocp_solver, res.message, res.nfev)
     cands = [(best[1].duration, best[0], best[1]), *record]
     try:  # the last iterate, scaled to the feasibility boundary
-        last = shortest_scaling(path, tray, opts, law_of(np.asarray(res.x)), counter)
+        last = shortest_scaling(
+            path, evaluate, opts, law_of(np.asarray(res.x)), counter
+        )
         cands.append((last[1].duration, last[0], last[1]))
     except LimitError:
         pass
     dur, law, ev = min(cands, key=lambda r: r[0])
     log.info("OCP: %.3f s (warm start %.3f s)", dur, best[1].duration)
     # the boundary along this shape (the SLSQP iterate may sit inside it)
-    scaled = shortest_scaling(path, tray, opts, law, counter)
+    scaled = shortest_scaling(path, evaluate, opts, law, counter)
     return scaled if scaled[1].duration < dur else (law, ev)

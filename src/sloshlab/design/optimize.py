@@ -903,7 +903,11 @@ def optimize_motion(
             fir = (r.candidate, r.evaluation)
             s, sd, _ = r.candidate.profile(opts.dt)
             warm.append(knot_law_from_profile(s, sd, knots))
-        best = ocp_optimize(path, tray, opts, warm, bound_law, counter)
+
+        def evaluate(laws: Sequence[KnotLaw]) -> list[Evaluation]:
+            return evaluate_candidates(path, tray, laws, opts)
+
+        best = ocp_optimize(path, tray, evaluate, opts, warm, bound_law, counter)
         if fir is not None and fir[1].duration < best[1].duration:
             best = fir
     elif opts.shape == "trapezoidal":
