@@ -15,11 +15,15 @@ time is ``2 ds / (sqrt(b_i) + sqrt(b_i+1))``.
   and ``|q''(s) b + q'(s) b'/2| <= a_max``, imposed at ``n_sub + 1`` points of each
   segment with ``q'``, ``q''`` from the path's cubic spline (analytic Jacobian).
 * Every container's predicted peak, for every constraint model (and robust
-  variant), ``<= eta_lim - margin``. Its Jacobian is taken by forward finite
-  differences, all ``N - 1`` perturbed laws in one batched model call
-  (:func:`~sloshlab.design.optimize.evaluate_candidates`).
+  variant), ``log((eta_lim - margin) / peak) >= 0``, from the batched models
+  (:func:`~sloshlab.design.optimize.evaluate_candidates`). Variables are
+  ``y = log(b / b_rigid)``.
 
-Solver: :func:`scipy.optimize.minimize` with ``SLSQP``. The rigid-body bound (joint
+Solver: :func:`scipy.optimize.minimize` with ``COBYLA`` (default: derivative-free,
+with a trust region), or ``SLSQP`` with a forward finite-difference Jacobian of the
+peaks (all ``N - 1`` perturbed laws in one batched model call). On the lab's arc the
+peaks are smooth only on a tiny scale and SLSQP's steps land far outside the limit
+(docs/notes/issue-13.md), so COBYLA is the default. The rigid-body bound (joint
 limits only, a TOPP-style free-form law) is the same problem without the sloshing
 constraint, started from the :func:`scipy.optimize.linprog` solution that maximises
 ``sum b ds``. Every result is re-checked on the sampled motion (500 Hz) and scaled
