@@ -180,9 +180,9 @@ def test_bad_ocp_options_raise_config_errors() -> None:
 def test_lab_arc_ocp_duration_is_pinned_and_holds_under_multimode(
     matrix_dir: Path,
 ) -> None:
-    """The lab's arc problem with the default OCP (20 knots, 250 COBYLA calls).
+    """The lab's arc problem with the default OCP (20 knots, 2 x 250 COBYLA calls).
 
-    Measured 2.060 s (docs/notes/issue-13.md); the lab's motion is 1.842 s, and it
+    Measured 2.020 s (docs/notes/issue-13.md); the lab's motion is 1.842 s, and it
     exceeds 15 mm under multimode. Peaks are re-predicted from the written joints.
     """
     from sloshlab.design.report import moving_part
@@ -196,7 +196,7 @@ def test_lab_arc_ocp_duration_is_pinned_and_holds_under_multimode(
     path = DesignPath.from_joints(robot, moving_part(jt.q), tray.flange2tcp)
     opts = DesignOptions(shape="ocp")
     res = optimize_motion(path, tray, opts, baseline=False)
-    assert res.duration <= 2.10
+    assert res.duration <= 2.05
     assert res.rigid_body_bound is not None
     assert 1.40 <= res.rigid_body_bound <= 1.52
     # independent re-prediction from the written joints, multimode and NL2

@@ -506,21 +506,27 @@ def ocp_optimize(
         def kin(y: NDArray[np.float64]) -> NDArray[np.float64]:
             return np.atleast_1d(float(((c - Ai @ np.exp(y)) / c).min()))
 
-        res = minimize(
-            lambda y: fun(y)[0],
-            y0,
-            method="COBYLA",
-            bounds=[(y_lo, y_hi)] * (n - 2),
-            constraints=[
-                {"type": "ineq", "fun": kin},
-                {"type": "ineq", "fun": slosh},
-            ],
-            options={
-                "maxiter": opts.ocp_iterations,
-                "rhobeg": opts.ocp_trust_radius,
-                "tol": 1e-3,
-            },
-        )
+        start = y0
+        for k in range(1 + opts.ocp_restarts):
+            # each restart from the shortest feasible point so far, radius x 0.3
+            res = minimize(
+                lambda y: fun(y)[0],
+                start,
+                method="COBYLA",
+                bounds=[(y_lo, y_hi)] * (n - 2),
+                constraints=[
+                    {"type": "ineq", "fun": kin},
+                    {"type": "ineq", "fun": slosh},
+                ],
+                options={
+                    "maxiter": opts.ocp_iterations,
+                    "rhobeg": opts.ocp_trust_radius * 0.3**k,
+                    "tol": 1e-3,
+                },
+            )
+            if record:
+                top = min(record, key=lambda r: r[0])[1]
+                start = np.log(np.clip(np.asarray(top.b)[1:-1] / ref, _X_MIN, 10.0))
     else:
         res = minimize(
             fun,

@@ -355,6 +355,9 @@ class DesignOptions:
         ``log(s_dot^2)``).
     ocp_trust_radius : float
         See ``ocp_solver``.
+    ocp_restarts : int
+        COBYLA restarts from the shortest feasible point, each with 0.3 times the
+        previous trust radius and its own ``ocp_iterations`` budget.
     ocp_warm_fir : bool
         Also warm-start the optimal control from the FIR ratio optimum (its
         differential evolution first); the shorter of the two is returned.
@@ -386,6 +389,7 @@ class DesignOptions:
     ocp_warm_fir: bool = False
     ocp_solver: str = "cobyla"
     ocp_trust_radius: float = 0.1
+    ocp_restarts: int = 1
 
     def __post_init__(self) -> None:
         for m in (self.model, *self.check_models):
@@ -425,6 +429,9 @@ class DesignOptions:
             raise ConfigError(msg)
         if not (self.ocp_knots >= 4 and self.ocp_iterations >= 1):
             msg = "ocp_knots must be >= 4 and ocp_iterations >= 1"
+            raise ConfigError(msg)
+        if self.ocp_restarts < 0:
+            msg = f"ocp_restarts must be >= 0, got {self.ocp_restarts!r}"
             raise ConfigError(msg)
         if self.ocp_solver not in ("slsqp", "cobyla"):
             msg = f"ocp_solver must be 'slsqp' or 'cobyla', got {self.ocp_solver!r}"
