@@ -7,6 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
+
+# Property tests draw the same examples on every run (a suite that passes on a fresh
+# clone passes twice in a row); HYPOTHESIS_PROFILE=explore draws new ones, to hunt.
+settings.register_profile("sloshlab", derandomize=True, database=None)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "sloshlab"))
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("SLOSHLAB_SHARED", REPO.parent / "shared"))

@@ -61,8 +61,11 @@ def test_profile_edge_has_no_subpixel_phase_bias(edge: float, srgb: bool) -> Non
     crop = _step_crop(edge, seed=int(edge * 1000), srgb=srgb)
     fe = LiquidSegmenter(thr, (0, 0))(crop)
     # the step between pixel centres is found to a few hundredths of a pixel, at any
-    # sub-pixel phase (the saturation-threshold crossing is off by up to half a pixel)
-    np.testing.assert_allclose(fe.edge_rows, edge, atol=0.05)
+    # sub-pixel phase (the saturation-threshold crossing is off by up to half a pixel):
+    # the columns' mean has no bias; each column scatters with the sensor noise
+    # (0.5 grey levels give ~0.02 px rms, single columns up to ~0.07 px)
+    assert abs(float(np.mean(fe.edge_rows)) - edge) < 0.02
+    np.testing.assert_allclose(fe.edge_rows, edge, atol=0.12)
 
 
 def test_srgb_profile_read_as_linear_light_is_biased() -> None:

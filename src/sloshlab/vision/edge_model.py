@@ -32,6 +32,8 @@ import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
 
+from sloshlab.vision.surface import edge_points, fit_planes, peak_from_planes
+
 __all__ = [
     "DepthCalibration",
     "calibrate_depth",
@@ -42,45 +44,6 @@ log = logging.getLogger(__name__)
 
 #: Edge depths tried by :func:`calibrate_depth` [m].
 DEPTH_CANDIDATES = (0.0, 0.75e-3, 1.5e-3, 2.25e-3, 3e-3, 4e-3, 5e-3)
-
-
-def edge_points(
-    near: NDArray[np.float64],
-    far: NDArray[np.float64],
-    coef: NDArray[np.float64],
-    depth: float,
-) -> NDArray[np.float64]:
-    """Return the points at path ``depth`` inside the liquid along edge rays.
-
-    Parameters
-    ----------
-    near, far : ndarray, shape (n, p, 3)
-        Entry and exit points of each ray on the cylinder wall, container frame [m]
-        (:func:`~sloshlab.vision.surface.wall_intersections`); NaN where the ray misses.
-    coef : ndarray, shape (n, 3)
-        Current plane ``z = c + a x + b y`` of each frame ``(c, a, b)`` [m, -, -].
-    depth : float
-        Path in the liquid of an edge ray, ``tau`` [m] (0: the wall point itself).
-
-    Returns
-    -------
-    ndarray, shape (n, p, 3)
-        For each ray, the wall point that lies lower relative to the plane (the ray's
-        chord is in the liquid from there), moved ``depth`` along the chord towards the
-        other wall point; for the edge ray of a plane surface this point is on the plane.
-    """
-    c, a, b = coef[:, :1], coef[:, 1:2], coef[:, 2:3]
-    g_near = near[..., 2] - (c + a * near[..., 0] + b * near[..., 1])
-    g_far = far[..., 2] - (c + a * far[..., 0] + b * far[..., 1])
-    use_near = (g_near < g_far)[..., None]
-    low = np.where(use_near, near, far)
-    high = np.where(use_near, far, near)
-    if depth == 0.0:
-        return np.asarray(low, dtype=np.float64)
-    chord = high - low
-    with np.errstate(invalid="ignore", divide="ignore"):
-        unit = chord / np.linalg.norm(chord, axis=-1, keepdims=True)
-    return np.asarray(low + depth * unit, dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -153,8 +116,6 @@ def calibrate_depth(
     -------
     DepthCalibration
     """
-    from sloshlab.vision.surface import fit_planes, peak_from_planes
-
     cand = np.asarray(candidates, dtype=np.float64)
     if len(cams) != 2:
         return DepthCalibration(fallback, cand, np.full(cand.size, np.nan), 0)

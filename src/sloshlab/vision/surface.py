@@ -32,6 +32,7 @@ from sloshlab.errors import ShapeError
 
 __all__ = [
     "PlaneFit",
+    "edge_points",
     "fit_planes",
     "peak_from_planes",
     "triangulate_midpoints",
@@ -102,6 +103,45 @@ def wall_intersections(
     near[bad] = np.nan
     far[bad] = np.nan
     return near, far, offset
+
+
+def edge_points(
+    near: NDArray[np.float64],
+    far: NDArray[np.float64],
+    coef: NDArray[np.float64],
+    depth: float,
+) -> NDArray[np.float64]:
+    """Return the points at path ``depth`` inside the liquid along edge rays.
+
+    Parameters
+    ----------
+    near, far : ndarray, shape (n, p, 3)
+        Entry and exit points of each ray on the cylinder wall, container frame [m]
+        (:func:`wall_intersections`); NaN where the ray misses.
+    coef : ndarray, shape (n, 3)
+        Current plane ``z = c + a x + b y`` of each frame ``(c, a, b)`` [m, -, -].
+    depth : float
+        Path in the liquid of an edge ray, ``tau`` [m] (0: the wall point itself).
+
+    Returns
+    -------
+    ndarray, shape (n, p, 3)
+        For each ray, the wall point that lies lower relative to the plane (the ray's
+        chord is in the liquid from there), moved ``depth`` along the chord towards the
+        other wall point; for the edge ray of a plane surface this point is on the plane.
+    """
+    c, a, b = coef[:, :1], coef[:, 1:2], coef[:, 2:3]
+    g_near = near[..., 2] - (c + a * near[..., 0] + b * near[..., 1])
+    g_far = far[..., 2] - (c + a * far[..., 0] + b * far[..., 1])
+    use_near = (g_near < g_far)[..., None]
+    low = np.where(use_near, near, far)
+    high = np.where(use_near, far, near)
+    if depth == 0.0:
+        return np.asarray(low, dtype=np.float64)
+    chord = high - low
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = chord / np.linalg.norm(chord, axis=-1, keepdims=True)
+    return np.asarray(low + depth * unit, dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -213,8 +253,6 @@ def fit_planes(
     -------
     PlaneFit
     """
-    from sloshlab.vision.edge_model import edge_points
-
     if depth is not None and len(depth) != len(cams):
         msg = f"depth has {len(depth)} values for {len(cams)} cameras"
         raise ShapeError(msg)
