@@ -9,12 +9,15 @@ function imports the library (and any optional extra) when it runs, so ``sloshla
 from __future__ import annotations
 
 import argparse
+import atexit
+import contextlib
 import importlib
 import logging
 import os
 import pkgutil
 import re
 import sys
+import threading
 import traceback
 from collections.abc import Sequence
 
@@ -135,7 +138,53 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     Exit codes: 0 success, 1 a sloshlab error (message on stderr), 2 usage error, and a
     command may return 3 for "ran, but the check failed" (documented per command).
+
+    Run as the process' own command line (``argv`` None: the console script, ``python
+    -m sloshlab``), a command that started a ROS 1 node ends the process here, see
+    :func:`_end_ros1_process`; called with ``argv`` (tests, scripts) it always returns.
     """
+    code = _main(argv)
+    if argv is None:
+        _end_ros1_process(code)
+    return code
+
+
+def _end_ros1_process(code: int) -> None:
+    """End a process that runs a rospy node now, without the interpreter's teardown.
+
+    Issue 14 asks a long-running command to exit within 2 s of SIGINT/SIGTERM/SIGHUP.
+    The command's own stop (arm decelerated to rest, log closed, summary printed) takes
+    0.1-0.3 s; after it, rospy's ``atexit`` shutdown idles 0.6 s (see
+    :func:`sloshlab.execution.ros1.shutdown_node`) and the teardown of an interpreter
+    with rospy, numpy and the rest loaded took 0.3 s idle and up to 1.3 s at load 10 (a
+    2.01 s stop in ``tests/execution/test_stops.py``). So, once the command has
+    returned: the node unregisters from the master, the ``atexit`` handlers run (logging
+    flushes and closes its handlers), stdout and stderr are flushed, and ``os._exit``
+    ends the process with ``code``. What is skipped is only the freeing of objects.
+
+    Nothing is done (the normal exit follows) when no rospy node was started, or when a
+    thread that is not a daemon is still running: a normal exit would wait for it.
+    """
+    rospy = sys.modules.get("rospy")
+    if rospy is None or not rospy.core.is_initialized():
+        return
+    main_thread = threading.main_thread()
+    if any(
+        t is not main_thread and not t.daemon and t.is_alive()
+        for t in threading.enumerate()
+    ):
+        return
+    from sloshlab.execution.ros1 import shutdown_node
+
+    shutdown_node()
+    atexit._run_exitfuncs()  # what the interpreter would run, logging.shutdown included
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):
+            stream.flush()
+    os._exit(code)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     # the library reports through logging (warnings and above by default)
     logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
     parser = build_parser()

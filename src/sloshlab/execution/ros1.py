@@ -35,6 +35,7 @@ __all__ = [
     "init_node",
     "private_params",
     "resolve_name",
+    "shutdown_node",
     "master_uri",
 ]
 
@@ -125,6 +126,52 @@ def private_params() -> dict[str, Any]:
         msg = f"parameter {name} is a {type(value).__name__}, not the node's namespace"
         raise RosError(msg)
     return dict(value)
+
+
+def shutdown_node(reason: str = "sloshlab exit", timeout: float = 1.0) -> bool:
+    """Shut this process' rospy node down without waiting on rospy's idle threads.
+
+    ``rospy.signal_shutdown`` first runs the pre-shutdown hooks (the node unregisters its
+    topics and services from the master), then raises the shutdown flag, then joins its
+    registration thread. That thread polls a condition every 0.5 s and the hooks notify
+    it before the flag is up, so the join waits out one full poll; a 0.1 s sleep follows
+    ("a hack for now" in rospy). Measured: 0.6 s idle, and that is also what rospy's own
+    ``atexit`` handler costs every process that leaves its node running.
+
+    This runs ``rospy.signal_shutdown`` in a daemon thread and returns as soon as the
+    shutdown flag is up (the master has been told; nothing is left to do but that wait).
+    The caller then exits: :func:`sloshlab.cli.main.main` ends the process right after.
+
+    Parameters
+    ----------
+    reason : str
+        Shutdown reason, for rospy's log.
+    timeout : float
+        How long to wait for the unregistration [s] (the master may be gone).
+
+    Returns
+    -------
+    bool
+        True when no node runs any more (none was started, or its shutdown is through
+        the hooks), False when the timeout passed first.
+    """
+    rospy = sys.modules.get("rospy")
+    if rospy is None or not rospy.core.is_initialized():
+        return True
+    if rospy.core.is_shutdown():
+        return True
+    threading.Thread(
+        target=rospy.signal_shutdown,
+        args=(reason,),
+        name="sloshlab-rospy-shutdown",
+        daemon=True,
+    ).start()
+    end = time.monotonic() + timeout
+    while not rospy.core.is_shutdown():
+        if time.monotonic() > end:
+            return False
+        time.sleep(0.002)
+    return True
 
 
 def open_master_monitor(node_name: str = "sloshlab_stream") -> MasterMonitor:
