@@ -156,10 +156,20 @@ def _predict(
     return {**meta, "key": key}
 
 
+_FILM_LEAD_IN_S = 1.0
+"""Rest filmed before the motion [s]: covers the right camera's 0.24 s start delay and
+the measurement's 20 rest frames (0.33 s at 60 fps) with margin."""
+
+
 def _film(item: WorkItem, exe: dict[str, Any], store: Store) -> dict[str, Any]:
     """Render both cameras over the virtual liquid and measure the videos (cached)."""
     key = stage_key(
-        "film", {"execute": exe["key"], "container": (item.radius, item.fill_height)}
+        "film",
+        {
+            "execute": exe["key"],
+            "container": (item.radius, item.fill_height),
+            "rest_lead_in_s": _FILM_LEAD_IN_S,
+        },
     )
     hit = store.load("film", key)
     if hit is not None:
@@ -182,8 +192,13 @@ def _film(item: WorkItem, exe: dict[str, Any], store: Store) -> dict[str, Any]:
     truth = predict(motion_from_ee(t, poses), container, "multimode")
     yaw = np.unwrap(np.arctan2(poses[:, 1, 0], poses[:, 0, 0]))
     rig = default_rig(640, 360)
+    # The executed motion starts at t = 0, but the measurement takes its rest plane from
+    # the first frames: film the liquid at rest for _FILM_LEAD_IN_S first (the camera
+    # clock is t + lead), or the rest plane is a tilted surface and every sample reads
+    # |slope - that tilt| (issue 15, +10-22 % at the peak).
+    lead = _FILM_LEAD_IN_S
     surface = PredictedSurface.from_prediction(
-        t, truth.eta, truth.direction - yaw, rig.radius
+        t + lead, truth.eta, truth.direction - yaw, rig.radius
     )
     video_dir = Path(item.out) / "videos" / item.label
     meta: dict[str, Any] = {}
@@ -191,7 +206,7 @@ def _film(item: WorkItem, exe: dict[str, Any], store: Store) -> dict[str, Any]:
         exp = write_synthetic_experiment(
             video_dir,
             rig=rig,
-            duration=float(t[-1]),
+            duration=float(t[-1]) + lead,
             fps=Fraction(60000, 1001),
             motion=surface,
             noise=2.0,
@@ -207,7 +222,8 @@ def _film(item: WorkItem, exe: dict[str, Any], store: Store) -> dict[str, Any]:
             videos=str(video_dir.relative_to(item.out)),
         )
         t_f, eta_f = meas.filled()  # outlier frames interpolated: a regular clock
-        arrays = {"t": t_f, "eta": eta_f}
+        keep = t_f >= lead  # back on the motion's clock, rest lead-in dropped
+        arrays = {"t": t_f[keep] - lead, "eta": eta_f[keep]}
     except SloshlabError as err_:
         meta.update(status="film-failed", reason=str(err_))
         arrays = {}
