@@ -345,7 +345,7 @@ def _cases(ts):
                 feedback=f.make(
                     f"{E}_Feedback",
                     index=17,
-                    time_from_start=0.034,
+                    time_from_start=da._duration_msg(0.034),
                     desired_positions=q,
                     actual_positions=[],
                 ),
@@ -356,7 +356,7 @@ def _cases(ts):
                 goal_id=_uuid(ts, GOAL_ID),
                 feedback=ts.types[f"{E}_Feedback"](
                     index=17,
-                    time_from_start=0.034,
+                    time_from_start=_time(ts, 0, 34_000_000, "Duration"),
                     desired_positions=_f64(q),
                     actual_positions=np.zeros(0),
                 ),

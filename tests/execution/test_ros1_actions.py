@@ -167,6 +167,11 @@ def test_ee_goal_executes_relative_to_current_pose(servers, robot):
     out = send_ee_goal(t, poses, ns="/act/ee", feedback_cb=fbs.append, timeout=30)
     assert out.ok, out
     assert len(fbs) >= 30 and fbs[-1].index > fbs[0].index
+    # time_from_start is a duration (as in the goal): the sample's time at the C4G's
+    # 2 ms, to the nanosecond (rospy's Duration.from_sec would be 1 ns short for some)
+    for fb in fbs:
+        d = fb.time_from_start
+        assert (d.secs, d.nsecs) == divmod(fb.index * 2_000_000, 10**9), fb.index
     q1 = _current(servers, robot)
     d = robot.fk(q1, tool=tool)[:3, 3] - robot.fk(q0, tool=tool)[:3, 3]
     np.testing.assert_allclose(d, [0.0, -0.02, 0.04], rtol=0, atol=1e-4)

@@ -707,11 +707,11 @@ class EETrajectoryDdsServer(_DdsActionServer):
         actual: JointState | None,
         prepared: Any,
     ) -> Any:
-        """ExecuteEETrajectory_Feedback: sample index, time [s], desired/actual joints [rad]."""
+        """ExecuteEETrajectory_Feedback: sample index, time (a Duration), desired/actual joints [rad]."""
         return factory().make(
             f"{EE_ACTION_TYPE}_Feedback",
             index=k,
-            time_from_start=k * prepared.trajectory.dt,
+            time_from_start=_duration_msg(k * prepared.trajectory.dt),
             desired_positions=[float(x) for x in desired],
             actual_positions=[]
             if actual is None

@@ -68,6 +68,16 @@ def _actionlib() -> Any:
     return actionlib
 
 
+def _duration(rospy: Any, seconds: float) -> Any:
+    """Return a ``rospy.Duration`` of ``seconds`` [s], rounded to the nanosecond.
+
+    ``Duration.from_sec`` truncates: sample 577 at 2 ms, ``from_sec(577 * 0.002)``, is
+    1 s 153 999 999 ns; so are about a quarter of the samples past the first second.
+    """
+    secs, nsecs = divmod(round(seconds * 1e9), 1_000_000_000)
+    return rospy.Duration(secs, nsecs)
+
+
 class _ActiveGoal:
     """The goal being executed: its handle, thread and (once running) streamer.
 
@@ -391,7 +401,7 @@ class FollowJointTrajectoryServer(_ExecServer):
         fb = self.cm.FollowJointTrajectoryFeedback()
         fb.header.stamp = rospy.Time.now()
         fb.joint_names = list(self.robot.joint_names)
-        t = rospy.Duration.from_sec(k * prepared.trajectory.dt)
+        t = _duration(rospy, k * prepared.trajectory.dt)
         fb.desired = JointTrajectoryPoint(positions=list(desired), time_from_start=t)
         if actual is not None:
             a = actual.ordered(self.robot.joint_names)
@@ -466,10 +476,12 @@ class EETrajectoryServer(_ExecServer):
         actual: JointState | None,
         prepared: Any,
     ) -> Any:
-        """ExecuteEETrajectoryFeedback."""
+        """ExecuteEETrajectoryFeedback (``time_from_start`` a ``duration``)."""
+        from sloshlab.execution.ros1_msgs import import_rospy
+
         fb = self.sm.ExecuteEETrajectoryFeedback(
             index=k,
-            time_from_start=k * prepared.trajectory.dt,
+            time_from_start=_duration(import_rospy(), k * prepared.trajectory.dt),
             desired_positions=list(desired),
         )
         if actual is not None:
@@ -596,7 +608,7 @@ def send_fjt_goal(
     for k, (tk, qk) in enumerate(zip(t, q, strict=True)):
         pt = JointTrajectoryPoint(
             positions=[float(x) for x in qk],
-            time_from_start=rospy.Duration.from_sec(float(tk)),
+            time_from_start=_duration(rospy, float(tk)),
         )
         if velocities is not None:
             pt.velocities = [float(x) for x in velocities[k]]
@@ -635,7 +647,7 @@ def send_ee_goal(
     arr = np.asarray(poses, dtype=np.float64)
     goal = sm.ExecuteEETrajectoryGoal(
         robot=robot,
-        time_from_start=[rospy.Duration.from_sec(float(x)) for x in t],
+        time_from_start=[_duration(rospy, float(x)) for x in t],
         poses=[
             Pose(
                 position=Point(*map(float, p[:3])),

@@ -575,9 +575,10 @@ class EETrajectoryServer(_Ros2ExecServer):
         self, k: int, q: NDArray[np.float64], fb: JointState | None, prep: Any
     ) -> Any:
         """ExecuteEETrajectory.Feedback."""
-        f = self.Action.Feedback(
-            index=k, time_from_start=k * prep.trajectory.dt, desired_positions=list(q)
-        )
+        f = self.Action.Feedback(index=k, desired_positions=list(q))
+        # [s] -> builtin_interfaces/Duration, rounded to the nanosecond
+        sec, nanosec = divmod(round(k * prep.trajectory.dt * 1e9), 1_000_000_000)
+        f.time_from_start.sec, f.time_from_start.nanosec = sec, nanosec
         if fb is not None:
             f.actual_positions = list(fb.ordered(self.robot.joint_names))
         return f
