@@ -3,13 +3,16 @@
 Modules (OpenCV, PyAV and PyYAML are imported only when a function needs them):
 
 * :mod:`~sloshlab.vision.cameras` -- intrinsics (pinhole/fisheye), OpenCV YAML files,
-  ChArUco/chessboard calibration, ArUco marker poses.
+  ChArUco/chessboard calibration, ArUco marker poses (re-exports
+  :mod:`~sloshlab.vision.intrinsics`, :mod:`~sloshlab.vision.marker`,
+  :mod:`~sloshlab.vision.calibration`).
 * :mod:`~sloshlab.vision.video` -- streaming frame and audio access (PyAV).
 * :mod:`~sloshlab.vision.sync` -- audio cross-correlation synchronisation.
 * :mod:`~sloshlab.vision.segment` -- lighting-normalised HSV segmentation.
 * :mod:`~sloshlab.vision.surface` -- wall back-projection + plane fit, thesis triangulation.
 * :mod:`~sloshlab.vision.measure` -- the experiment-folder pipeline behind
-  ``sloshlab measure``.
+  ``sloshlab measure`` (with :mod:`~sloshlab.vision.experiment`, the ``setup.yaml``
+  reader, and :mod:`~sloshlab.vision.measurement`, the result and its CSV).
 * :mod:`~sloshlab.vision.quality` -- per-sample uncertainty and outlier tests (first-mode
   bound between frames).
 * :mod:`~sloshlab.vision.stereo` -- DLT triangulation as the lab's MATLAB does it, the
