@@ -213,10 +213,8 @@ def _check_mode_flags(args: argparse.Namespace) -> None:
 def _run(args: argparse.Namespace) -> int:
     import math
 
-    import numpy as np
-
     from sloshlab.errors import ConfigError
-    from sloshlab.simulation import build_description, simulate_joint_trajectory
+    from sloshlab.simulation.dryrun import dry_run
 
     _check_mode_flags(args)
     if args.serve is not None:
@@ -234,40 +232,24 @@ def _run(args: argparse.Namespace) -> int:
     except ValueError as err:
         msg = f"--size must be WxH such as 640x360, got {args.size!r}"
         raise ConfigError(msg) from err
-    on_frame = None
-    video = None
-    cameras = None
-    if args.video is not None:
-        from sloshlab.simulation.video import PreviewVideo
-
-        video = PreviewVideo(args.video, fps=args.fps)
-        cameras = ("camera_left", "camera_right") + (
-            ("overview",) if args.overview else ()
-        )
-
-        def on_frame(_t: float, views: dict[str, np.ndarray]) -> None:
-            video.add(views)
-
-    try:
-        run = simulate_joint_trajectory(
-            args.robot,
-            traj.t,
-            traj.q,
-            mode=args.mode,
-            tool=tool,
-            on_frame=on_frame,
-            fps=args.fps,
-            width=width,
-            height=height,
-            cameras=cameras,
-        )
-    finally:
-        if video is not None:
-            video.close()
+    res = dry_run(
+        args.robot,
+        traj.t,
+        traj.q,
+        mode=args.mode,
+        tool=tool,
+        max_error=None if args.max_error is None else math.radians(args.max_error),
+        mcap=args.output,
+        video=args.video,
+        overview=args.overview,
+        fps=args.fps,
+        width=width,
+        height=height,
+        html=args.html,
+        title=f"sloshlab - {args.joints.name}",
+    )
+    run, check = res.run, res.check
     print(f"{args.joints}: {run.summary()}")
-    from sloshlab.robots import check_joint_trajectory
-
-    check = check_joint_trajectory(run.robot, traj.t, traj.q, role="test")
     for line in check.warnings[:3]:
         print(f"warning: {line}")
     if check.ok:
@@ -279,40 +261,17 @@ def _run(args: argparse.Namespace) -> int:
             f"limit check (positions, speeds <= v_max, thesis §3.2.3): {len(check.failures)} "
             f"failure(s), worst: {check.failures[0]}"
         )
-    if args.output is not None:
-        from sloshlab.simulation.record import write_run_mcap
-
-        write_run_mcap(run, args.output)
+    if "mcap" in res.written:
         print(
             f"wrote {args.output} ({len(run.t)} samples: commanded, measured, container pose)"
         )
-    if video is not None:
-        print(f"wrote {args.video} ({video.n_frames} frames at {args.fps:g} fps)")
-    if args.html is not None:
-        from sloshlab.simulation.viewer import write_html_viewer
-
-        info = (
-            f"max joint error {math.degrees(run.tracking.max_joint_error):.4f} deg"
-            if args.mode == "actuated"
-            else "kinematic playback"
-        )
-        write_html_viewer(
-            build_description(args.robot, tool=tool),
-            run.t,
-            run.q,
-            args.html,
-            title=f"sloshlab - {args.joints.name}",
-            info=info,
-        )
+    if "video" in res.written:
+        print(f"wrote {args.video} ({res.video_frames} frames at {args.fps:g} fps)")
+    if "html" in res.written:
         print(f"wrote {args.html}")
-    failed = run.collided
-    if (
-        args.max_error is not None
-        and math.degrees(run.tracking.max_joint_error) > args.max_error
-    ):
+    if res.error_exceeded:
         print(
             f"FAILED: max joint error {math.degrees(run.tracking.max_joint_error):.4f} deg "
             f"> --max-error {args.max_error:g} deg"
         )
-        failed = True
-    return 3 if failed else 0
+    return 3 if res.failed else 0

@@ -7,6 +7,8 @@
 * :class:`CameraRig` -- offscreen rendering of the two support cameras.
 * :func:`simulate_joint_trajectory` -- run a joint trajectory, get a
   :class:`SimulationRun` (commanded / achieved joints, container pose, tracking error).
+* :func:`dry_run` -- the same, checked against the limits and judged (collision, tracking
+  error bound), with its MCAP log, preview video and HTML viewer (``simulate-robot``).
 
 MuJoCo (the ``sim`` extra) is imported only when a simulator is created.
 """
@@ -34,6 +36,7 @@ __all__ = [
     "GOPRO_HERO8_VIDEO",
     "CameraRig",
     "ContainerSupport",
+    "DryRun",
     "PinholeCamera",
     "RobotDescription",
     "RobotSimulator",
@@ -41,6 +44,7 @@ __all__ = [
     "SupportCamera",
     "TrackingError",
     "build_description",
+    "dry_run",
     "simulate_joint_trajectory",
     "tracking_error",
 ]
@@ -48,6 +52,8 @@ __all__ = [
 _LAZY = {
     "RobotSimulator": "sloshlab.simulation.physics",
     "CameraRig": "sloshlab.simulation.render",
+    "DryRun": "sloshlab.simulation.dryrun",
+    "dry_run": "sloshlab.simulation.dryrun",
     "SimulationRun": "sloshlab.simulation.simulate",
     "TrackingError": "sloshlab.simulation.simulate",
     "simulate_joint_trajectory": "sloshlab.simulation.simulate",
