@@ -26,6 +26,9 @@ interpolate linearly, which leaves velocity steps at every point and at the end;
 driver that tracks positions at 500 Hz (the C4G) cannot follow them, so sloshlab uses
 the smooth spline that ros2_control's newer ``positions_upsampling`` also chooses.
 For dense (500 Hz) point lists both give the points themselves.
+The cubic Hermite case is :meth:`sloshlab.joint_trajectory.JointTrajectory.at`; the
+quintic and the positions-only spline are sampled here, because ``at`` has neither (it
+is C1 Hermite with speeds and linear without: using it would change those goals).
 Tolerances: 0 means the server default, -1 means unchecked (JointTolerance docs).
 """
 
