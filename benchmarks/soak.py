@@ -70,6 +70,69 @@ def _rss_kib(pid: int | str = "self") -> int:
     return -1
 
 
+def _type_counts() -> dict[str, int]:
+    """Live objects tracked by the garbage collector, counted by type name."""
+    import gc
+    from collections import Counter
+
+    return dict(Counter(type(o).__name__ for o in gc.get_objects()))
+
+
+class MemoryProbe:
+    """Python-heap figures per episode, to tell a leak of ours from allocator growth.
+
+    Between episodes (in the settle pause, so the 500 Hz loop is not slowed) it records
+    the RSS, the RSS after glibc's ``malloc_trim(0)`` (free heap pages returned),
+    ``sys.getallocatedblocks()`` (live blocks of Python's allocator) and the number of
+    gc-tracked objects. A leak of Python objects grows the last two with the RSS; a leak
+    in a C library grows the trimmed RSS; growth that the trim takes back is free memory
+    the allocator kept (fragmentation), not a leak. Counts by type are kept at episode ``first`` and at the last one,
+    and the types that grew most are reported.
+    """
+
+    def __init__(self, first: int = 20) -> None:
+        import ctypes
+        import ctypes.util
+
+        self.first = first
+        # episode, RSS [kiB], RSS after malloc_trim [kiB], allocated blocks, gc objects
+        self.rows: list[tuple[int, int, int, int, int]] = []
+        self.types_first: dict[str, int] = {}
+        self.types_last: dict[str, int] = {}
+        self._trim = ctypes.CDLL(
+            ctypes.util.find_library("c") or "libc.so.6"
+        ).malloc_trim
+
+    def sample(self, episode: int) -> None:
+        import gc
+
+        gc.collect()
+        types = _type_counts()
+        n = sum(types.values())
+        rss = _rss_kib()
+        self._trim(0)  # glibc gives free heap pages back: what is left is live memory
+        self.rows.append((episode, rss, _rss_kib(), sys.getallocatedblocks(), n))
+        if episode == self.first:
+            self.types_first = types
+        self.types_last = types
+
+    def report(self) -> dict[str, object]:
+        grown = {
+            k: v - self.types_first.get(k, 0)
+            for k, v in self.types_last.items()
+            if v - self.types_first.get(k, 0) > 0
+        }
+        top = sorted(grown.items(), key=lambda kv: -kv[1])[:12]
+        return {
+            "rows_episode_rss_trimmed_kib_blocks_objects": self.rows[
+                :: max(1, len(self.rows) // 12)
+            ]
+            + self.rows[-1:],
+            "types_grown_since_episode": self.first,
+            "types_grown": top,
+        }
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -156,6 +219,7 @@ def soak(
     rng: np.random.Generator,
     env: dict[str, str],
     core: RosCore | None,
+    probe: MemoryProbe | None = None,
 ) -> dict[str, object]:
     from sloshlab.execution.core import validate_trajectory
     from sloshlab.execution.streamer import StreamConfig, Streamer
@@ -299,6 +363,7 @@ def soak(
             # restart it where the arm is, as an operator resets the C4G
             os.killpg(drv.pid, signal.SIGTERM)
             out, _ = drv.communicate(timeout=20)
+            _DRIVERS.remove(drv)  # ended: keep no Popen (and its pipes) per restart
             if "alarms" in out and " 0 alarms" not in out:
                 stats["driver_alarms"].append(
                     (k_ep, fault, out.strip().splitlines()[-1])
@@ -351,6 +416,10 @@ def soak(
         stats["max_ms"] = max(float(stats["max_ms"]), res.stats["max"] * 1e3)
         if fault == "feedback" or fault == "master":
             time.sleep(0.5)  # let the driver's queued states drain
+        if probe is not None:
+            probe.sample(k_ep)
+    if probe is not None:
+        stats["memory_probe"] = probe.report()
     stats["rss_kib"] = {"start": rss0, "end": _rss_kib()}
     stats["driver_rss_kib"] = {
         "start": drss0,
@@ -387,6 +456,12 @@ def main() -> int:
         help="run the stream loop and the drivers under SCHED_RR at this priority "
         "(1-99; default 0: the normal scheduler)",
     )
+    ap.add_argument(
+        "--memory-probe",
+        action="store_true",
+        help="after each episode (in its settle pause) record RSS, Python's allocated "
+        "blocks and gc object counts by type; report the types that grew",
+    )
     args = ap.parse_args()
     global _RT_PRIO  # noqa: PLW0603 - read by start_driver
     if args.realtime > 0:
@@ -421,7 +496,14 @@ def main() -> int:
             # so the finally below kills every driver and the roscore
             with stop_signals():
                 for be in backends:
-                    report[be] = soak(be, per, rng, env, core if be == "ros1" else None)
+                    report[be] = soak(
+                        be,
+                        per,
+                        rng,
+                        env,
+                        core if be == "ros1" else None,
+                        MemoryProbe() if args.memory_probe else None,
+                    )
         finally:
             for proc in _DRIVERS:
                 if proc.poll() is None:

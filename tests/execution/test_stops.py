@@ -66,6 +66,12 @@ def test_driver_stops_on_each_signal(procs, sig):
     assert p.returncode == 0, out
     assert f"driver stopped ({sig.name})" in out and "arm at rest" in out, out
     assert took < STOP_WITHIN, f"{took:.2f} s"
+    # the quick exit (cli.main ends a rospy process with os._exit) still unregisters
+    # the node: the master lists no publisher of its state topic any more
+    import rospy
+
+    published = {name for name, _ in rospy.get_published_topics()}
+    assert f"{ns}/joint_states" not in published, sorted(published)
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
