@@ -59,16 +59,20 @@ DEFAULT_START_TOLERANCE = float(np.radians(0.1))
 def controller_commands_topic(controller: str) -> str:
     """Return ``<controller>/commands`` (a ForwardCommandController's input topic).
 
-    The name is relative: ``/comau_smartsix5_position_controller/commands`` at the root.
+    A relative controller name gives a relative topic (``/comau_smartsix5_position_controller/commands``
+    at the root namespace); an absolute one stays absolute, as ROS resolves names.
 
     >>> controller_commands_topic("comau_smartsix5_position_controller")
     'comau_smartsix5_position_controller/commands'
+    >>> controller_commands_topic("/cell1/arm_controller/")
+    '/cell1/arm_controller/commands'
     """
     name = controller.strip("/")
     if not name:
         msg = "controller name is empty"
         raise ExecutionError(msg)
-    return f"{name}/commands"
+    lead = "/" if controller.startswith("/") else ""
+    return f"{lead}{name}/commands"
 
 
 @dataclass(frozen=True, slots=True)
