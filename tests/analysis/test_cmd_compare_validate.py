@@ -10,7 +10,7 @@ import pytest
 
 from sloshlab.analysis import Series, read_series_csv, write_series_csv
 from sloshlab.analysis.report import SUMMARY_COLUMNS
-from sloshlab.analysis.validation import find_pairs, motion_span_from_ee_csv, validate
+from sloshlab.campaign.validation import find_pairs, motion_span_from_ee_csv, validate
 from sloshlab.cli.main import main
 from sloshlab.errors import ConfigError, DataFileError
 
@@ -329,7 +329,7 @@ def test_imports_stay_light() -> None:
     code = (
         "import sys, sloshlab.cli.cmd_compare, sloshlab.cli.cmd_validate\n"
         "assert 'numpy' not in sys.modules, 'register() must stay light'\n"
-        "import sloshlab.analysis, sloshlab.analysis.report, sloshlab.analysis.validation\n"
+        "import sloshlab.analysis, sloshlab.analysis.report, sloshlab.campaign.validation\n"
         "bad = [m for m in ('matplotlib', 'tqdm', 'sloshlab.sloshing') if m in sys.modules]\n"
         "assert not bad, bad\n"
     )
@@ -338,7 +338,7 @@ def test_imports_stay_light() -> None:
 
 def test_validate_peak_applies_the_lab_offsets(matrix_dir: Path) -> None:
     from sloshlab.analysis import align_peak
-    from sloshlab.analysis.validation import LAB_DELTA_FRAMES
+    from sloshlab.campaign.validation import LAB_DELTA_FRAMES
 
     res = validate(
         matrix_dir,

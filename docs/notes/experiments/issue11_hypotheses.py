@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from sloshlab.analysis.families import family_table
-from sloshlab.analysis.validation import PreparedPair, prepare_pairs, score_prepared
+from sloshlab.campaign.validation import PreparedPair, prepare_pairs, score_prepared
 from sloshlab.errors import SloshlabError
 from sloshlab.sloshing import Container
 

@@ -13,7 +13,7 @@ import warnings
 
 import numpy as np
 
-from sloshlab.analysis.validation import prepare_pairs, score_prepared
+from sloshlab.campaign.validation import prepare_pairs, score_prepared
 from sloshlab.sloshing import Container
 
 warnings.simplefilter("ignore", UserWarning)

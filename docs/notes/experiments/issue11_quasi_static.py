@@ -6,7 +6,7 @@ Run: .venv/bin/python docs/notes/experiments/issue11_quasi_static.py
 
 import numpy as np
 
-from sloshlab.analysis.validation import prepare_pairs, score_prepared
+from sloshlab.campaign.validation import prepare_pairs, score_prepared
 from sloshlab.sloshing import Container, predict
 
 pairs = prepare_pairs("/work/shared/data/matrix")

@@ -19,7 +19,7 @@ Run: .venv/bin/python docs/notes/experiments/issue11_swirl.py   (~20 s)
 
 import numpy as np
 
-from sloshlab.analysis.validation import prepare_pairs, score_prepared
+from sloshlab.campaign.validation import prepare_pairs, score_prepared
 from sloshlab.sloshing import Container, predict
 
 pairs = prepare_pairs("/work/shared/data/matrix")

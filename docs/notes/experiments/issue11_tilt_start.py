@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sloshlab.analysis.validation import motion_span_from_ee_csv
+from sloshlab.campaign.validation import motion_span_from_ee_csv
 from sloshlab.robots import get_robot
 from sloshlab.sloshing import Container, motion_from_ee_csv, predict
 

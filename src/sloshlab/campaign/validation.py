@@ -9,6 +9,10 @@ Data-set layout (the lab's MATRIX extract, ``shared/data/matrix``): measured fil
 ``measured/<campaign>/<name>_eta.csv`` and motions ``motions/<campaign>/ee/<name>.csv``
 (``;``-separated ``t,x,y,z,qx,qy,qz,qw``, pose relative to the start pose). Any folder
 that holds ``*_eta.csv`` files and ``ee/`` folders somewhere below it works.
+
+It lives in the campaign layer, not in :mod:`sloshlab.analysis`: it runs the models on a
+robot's motions (orchestration), while the analysis package only aligns and scores
+series it is given.
 """
 
 from __future__ import annotations

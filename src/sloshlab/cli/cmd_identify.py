@@ -119,7 +119,7 @@ def _run(args: argparse.Namespace) -> int:
     import json
 
     from sloshlab.analysis.families import family_table
-    from sloshlab.analysis.validation import prepare_pairs, score_prepared
+    from sloshlab.campaign.validation import prepare_pairs, score_prepared
     from sloshlab.errors import ConfigError, SloshlabError
     from sloshlab.sloshing import MODEL_NAMES, Container
     from sloshlab.sloshing.identify import (

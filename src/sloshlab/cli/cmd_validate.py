@@ -90,7 +90,7 @@ def _run(args: argparse.Namespace) -> int:
 
     check_container(args.radius, args.fill_height)
     from sloshlab.analysis.report import write_report
-    from sloshlab.analysis.validation import validate
+    from sloshlab.campaign.validation import validate
 
     result = validate(
         args.dataset,
