@@ -45,6 +45,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "--degrees",
         dest="topic_degrees",
         action="store_true",
+        default=None,
         help="the driver topics carry degrees (the lab's old driver); the CSV stays in "
         "rad (--degrees: deprecated spelling)",
     )
@@ -58,7 +59,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--state-topic", help="override the joint-state topic")
     p.add_argument(
         "--alarm-topic",
-        default=DRIVER_ALARM_TOPIC,
+        default=None,
         metavar="TOPIC",
         help="the driver's std_msgs/String alarms (ROS 1 and DDS driver mode; default "
         f"{DRIVER_ALARM_TOPIC}, relative as the driver's): an alarm during the stream "
@@ -67,7 +68,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument(
         "--overrun",
         choices=["stop", "warn"],
-        default="stop",
+        default=None,
         help="on a cycle later than --max-lateness: stop safely (default) or warn and go on",
     )
     p.add_argument(
@@ -75,7 +76,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "--max-lateness",
         dest="max_lateness",
         type=float,
-        default=10.0,
+        default=None,
         metavar="MS",
         help="overrun threshold [ms] (default 10)",
     )
@@ -84,7 +85,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "--watchdog",
         dest="watchdog",
         type=float,
-        default=100.0,
+        default=None,
         metavar="MS",
         help="abort when the newest joint state is older than this [ms] (default 100; 0 = off)",
     )
@@ -108,7 +109,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "--goal-tolerance",
         dest="goal_tolerance",
         type=float,
-        default=0.01,
+        default=None,
         metavar="RAD",
         help="success needs every joint's final |measured - commanded| within this [rad] "
         "(control_msgs' goal_tolerance, in rad as the action servers take it; default "
@@ -118,13 +119,20 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "--goal-time",
         dest="goal_time",
         type=float,
-        default=0.6,
+        default=None,
         metavar="S",
         help="how long after the last sample the arm may take to get within the goal "
         "tolerance [s] (control_msgs' goal_time_tolerance; default 0.6 s, the Comau "
         "driver's)",
     )
     p.add_argument("--log", metavar="MCAP", help="write an MCAP experiment log")
+    p.epilog = (
+        "ROS parameters (the flags override them; node joint_csv_player under roslaunch): "
+        "controller, command_topic, state_topic, alarm_topic, topic_degrees, overrun, "
+        "max_lateness_ms, watchdog_ms, goal_tolerance_rad, goal_time_s, log. ROS 1: the "
+        "node's ~parameters (rosparam, or _name:=value); dds/ros2: --ros-args "
+        "--params-file FILE -p name:=value."
+    )
     p.set_defaults(func=_run)
 
 
@@ -134,10 +142,18 @@ def _run(args: argparse.Namespace) -> int:
     from sloshlab._signals import StopRequest, exit_status, stop_signals
     from sloshlab.cli._common import joint_file_options
     from sloshlab.errors import ConfigError
+    from sloshlab.execution.params import STREAM_PARAMS, apply_params
     from sloshlab.execution.player import stream_joint_csv
     from sloshlab.execution.streamer import StreamConfig, Streamer
     from sloshlab.robots import get_robot
 
+    apply_params(
+        args,
+        STREAM_PARAMS,
+        node_name="sloshlab_stream",
+        backend="ros1" if args.backend == "ros1" else "dds",
+        anonymous=True,
+    )
     q_offset, unwrap = joint_file_options(args, get_robot(args.robot))
     if not (math.isfinite(args.goal_tolerance) and args.goal_tolerance > 0):
         msg = f"--goal-tolerance must be a finite angle > 0 rad, got {args.goal_tolerance!r}"

@@ -35,6 +35,7 @@ from sloshlab.errors import ConfigError
 __all__ = [
     "DRIVER_PARAMS",
     "SERVER_PARAMS",
+    "STREAM_PARAMS",
     "Param",
     "apply_params",
     "check_params",
@@ -93,6 +94,23 @@ SERVER_PARAMS: tuple[Param, ...] = (
     Param("max_lateness_ms", "max_lateness", "float", 10.0),
     Param("watchdog_ms", "watchdog", "float", 100.0),
     Param("feedback_rate_hz", "feedback_rate", "float", 50.0),
+)
+
+
+#: The CSV player's parameters (``sloshlab stream``; node ``joint_csv_player`` under
+#: roslaunch, an anonymous ``sloshlab_stream`` otherwise).
+STREAM_PARAMS: tuple[Param, ...] = (
+    Param("controller", "controller", "str", None),
+    Param("command_topic", "command_topic", "str", None),
+    Param("state_topic", "state_topic", "str", None),
+    Param("alarm_topic", "alarm_topic", "str", "comau_smart_six/alarms"),
+    Param("topic_degrees", "topic_degrees", "bool", False),
+    Param("overrun", "overrun", "choice", "stop", ("stop", "warn")),
+    Param("max_lateness_ms", "max_lateness", "float", 10.0),
+    Param("watchdog_ms", "watchdog", "float", 100.0),
+    Param("goal_tolerance_rad", "goal_tolerance", "float", 0.01),
+    Param("goal_time_s", "goal_time", "float", 0.6),
+    Param("log", "log", "str", None),
 )
 
 
