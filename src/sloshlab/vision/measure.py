@@ -296,6 +296,7 @@ def measure_experiment(
         cam_diff = eta_cam[0] - eta_cam[1]
         assert fit.cov is not None
         u_fit = plane_eta_uncertainty(fit.coef, fit.cov, rest, spec.radius)
+        _check_rest_is_still(eta[:n_rest], u_fit[:n_rest], tl[:n_rest] - L.t[0])
         n_ok_rest = float(np.median(fit.n_points[:n_rest]))
         cover = np.clip(fit.n_points / max(n_ok_rest, 1.0), 0, 1)
         rms = np.nan_to_num(fit.rms, nan=np.inf)
@@ -334,6 +335,7 @@ def measure_experiment(
         info["ray_gap"] = gap
         cam_diff = np.full(n, np.nan)
         u_fit = 0.5 * gap  # the midpoint is half the ray gap from either ray
+        _check_rest_is_still(eta[:n_rest], u_fit[:n_rest], tl[:n_rest] - L.t[0])
     conf = np.where(np.isfinite(eta), conf, 0.0)
     for k in np.flatnonzero(gap_r | gap_l).tolist():
         conf[k] *= 0.5
@@ -382,6 +384,60 @@ def _edge_depths(
     )
     info["edge_model"] = cal
     return [cal.depth for _ in cams]
+
+
+#: The rest frames' surface may leave their median plane by this much at the wall [m]
+#: (or by ``_REST_SIGMAS`` of the fit's own standard uncertainty there, if larger)
+#: before the rest is refused. A still take on the project's renderer reads 0.04 mm RMS,
+#: the lab's takes 0.1-0.3 mm; the moving "rest" of issue 15's cause 1 read 1-4 mm.
+_REST_MOTION_BOUND = 1e-3
+_REST_SIGMAS = 4.0
+
+
+def _check_rest_is_still(
+    eta: NDArray[np.float64], u: NDArray[np.float64], t: NDArray[np.float64]
+) -> None:
+    """Refuse a rest reference whose surface moves.
+
+    ``eta`` is measured relative to the median of these same frames, so a still rest reads
+    only the fit's noise, and a moving one reads its motion at the wall. A frame moves when
+    ``|eta| > max(_REST_MOTION_BOUND, _REST_SIGMAS u)``; the rest is refused when more than
+    half of the rest frames with a surface move.
+
+    Parameters
+    ----------
+    eta : ndarray, shape (n_rest,)
+        Height of the rest frames' surface above their median plane at the wall [m].
+    u : ndarray, shape (n_rest,)
+        Its standard uncertainty from the fit [m].
+    t : ndarray, shape (n_rest,)
+        Their times on the output clock [s].
+
+    Raises
+    ------
+    CalibrationError
+        If most rest frames move, naming them, the motion seen and what to do.
+    """
+    ok = np.isfinite(eta)
+    if not ok.any():
+        return
+    bound = np.maximum(_REST_MOTION_BOUND, _REST_SIGMAS * np.nan_to_num(u, nan=0.0))
+    moving = ok & (np.abs(np.nan_to_num(eta)) > bound)
+    if 2 * int(moving.sum()) <= int(ok.sum()):
+        return
+    e = eta[ok]
+    frames = np.flatnonzero(moving)
+    msg = (
+        f"the rest frames 0-{eta.size - 1} (t = {t[0]:.3f}-{t[-1]:.3f} s) are not "
+        f"still: {frames.size} of {int(ok.sum())} leave their median surface by more "
+        f"than max({_REST_MOTION_BOUND * 1e3:.1f} mm, {_REST_SIGMAS:g} sigma of the "
+        f"fit) at the wall (up to {np.max(np.abs(e)) * 1e3:.2f} mm; frames "
+        f"{frames[:8].tolist()}{' ...' if frames.size > 8 else ''}; first to last "
+        f"{(e[-1] - e[0]) * 1e3:+.2f} mm). The height is measured from that rest, so "
+        f"it would be wrong: film the liquid still before the motion, or set "
+        f"rest_frames in setup.yaml to frames that are still"
+    )
+    raise CalibrationError(msg)
 
 
 def _robust_std(x: NDArray[np.float64]) -> float:
