@@ -45,6 +45,7 @@ def test_drifting_rest_names_the_frames_and_the_motion() -> None:
     assert "rest_frames" in msg
 
 
+@pytest.mark.slow
 def test_normal_take_passes_the_guard(measured: Any) -> None:
     # the session fixture measured through the guard; its rest reads the fit's noise
     rest = measured.eta[:20]
