@@ -5,13 +5,10 @@ Part of :mod:`sloshlab.execution.dds_actions` (which re-exports the public names
 
 from __future__ import annotations
 
-import abc
 import logging
-import math
 import queue
 import threading
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -48,50 +45,32 @@ from sloshlab.execution._dds_action_protocol import (
     factory,
 )
 from sloshlab.execution.core import JointState
-from sloshlab.execution.goal import EE_CODES, FJT_CODES, GoalCodes, execute_goal
-from sloshlab.execution.streamer import StreamConfig, Streamer
+from sloshlab.execution.goal import EE_CODES, FJT_CODES, GoalRun, GoalServerCore
+from sloshlab.execution.streamer import StreamConfig
 
 _log = logging.getLogger(__name__)
 
 
 # ------------------------------------------------------------------ server
-@dataclass(slots=True)
-class _Goal:
+@dataclass(eq=False)
+class _Goal(GoalRun):
+    """A DDS goal: its id, status and result, and the clients waiting for the result."""
+
     goal_id: bytes
     stamp: float
     status: int = STATUS_ACCEPTED
     result: Any = None
-    streamer: Streamer | None = None
-    thread: threading.Thread | None = None
     waiters: list[tuple[int, int, str | None]] = field(default_factory=list)
     finished: float = 0.0
-    stop: tuple[str, str] | None = (
-        None  # ("cancel" | "abort", reason) asked before streaming
-    )
 
-    def attach(self, streamer: Streamer) -> None:
-        """Keep the streamer; apply a cancel or abort that came before it existed."""
-        self.streamer = streamer
-        if self.stop is not None:
-            (streamer.cancel if self.stop[0] == "cancel" else streamer.abort)(
-                self.stop[1]
-            )
-
-    def request_stop(self, kind: str, reason: str) -> None:
-        """Cancel or abort the goal, now or as soon as it streams."""
-        self.stop = self.stop or (kind, reason)
-        if self.streamer is not None:
-            (self.streamer.cancel if kind == "cancel" else self.streamer.abort)(reason)
+    def __post_init__(self) -> None:
+        GoalRun.__init__(self)
 
 
-class _DdsActionServer(abc.ABC):
-    """Goal handling shared by the two DDS action servers (subclasses translate messages)."""
+class _DdsActionServer(GoalServerCore):
+    """DDS transport of :class:`.goal.GoalServerCore` (subclasses translate messages)."""
 
     action_type: str = ""
-    #: Result codes per outcome (:data:`.goal.FJT_CODES` or :data:`.goal.EE_CODES`).
-    goal_codes: GoalCodes = FJT_CODES
-    #: Result code of a goal that cannot be read or has no current state to start from.
-    invalid_code: int = jtc.INVALID_GOAL
 
     def __init__(
         self,
@@ -107,19 +86,11 @@ class _DdsActionServer(abc.ABC):
         state_timeout: float = 0.5,
         result_timeout: float = 900.0,
     ) -> None:
-        from sloshlab.robots import get_robot
-
-        if not feedback_rate > 0 or not math.isfinite(feedback_rate):
-            msg = f"feedback_rate must be a finite rate > 0 Hz, got {feedback_rate}"
-            raise ConfigError(msg)
+        self._configure(robot_name, stream_config, feedback_rate, state_timeout)
         if not result_timeout > 0:
             msg = f"result_timeout must be > 0 s, got {result_timeout}"
             raise ConfigError(msg)
         self.name = _validate_action_name(name)
-        self.robot = get_robot(robot_name)
-        self.stream_config = stream_config or StreamConfig()
-        self.feedback_every = max(1, round(500.0 / feedback_rate))
-        self.state_timeout = state_timeout
         self.result_timeout = result_timeout
         self._endpoint_kw = dict(
             command_topic=command_topic,
@@ -140,25 +111,6 @@ class _DdsActionServer(abc.ABC):
         self.sink: Any = None
         self.source: Any = None
         self.health: Any = None
-
-    # -- to be provided by subclasses
-    @abc.abstractmethod
-    def prepare(self, goal: Any, q_now: NDArray[np.float64]) -> tuple[int, str, Any]:
-        """Validate a goal message; ``(code, text, prepared)`` (code 0 = accept)."""
-
-    @abc.abstractmethod
-    def result(self, code: int, text: str, progress: float) -> Any:
-        """Return the action's Result message."""
-
-    @abc.abstractmethod
-    def feedback(
-        self,
-        k: int,
-        desired: NDArray[np.float64],
-        actual: JointState | None,
-        prepared: Any,
-    ) -> Any:
-        """Return the action's Feedback message at stream cycle ``k``."""
 
     # -- life cycle
     def open(self) -> _DdsActionServer:
@@ -203,7 +155,7 @@ class _DdsActionServer(abc.ABC):
         with self._lock:
             active = self._active
         if active is not None:
-            active.request_stop("abort", "server shutting down")
+            active.request("abort", "server shutting down")
             if active.thread is not None:
                 active.thread.join(timeout=10.0)
         if self._worker is not None:
@@ -216,16 +168,6 @@ class _DdsActionServer(abc.ABC):
         for c in self._closers:
             c.close()
         self._closers = []
-
-    def wait_idle(self, timeout: float) -> bool:
-        """Wait until no goal is executing; True if idle."""
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            with self._lock:
-                if self._active is None:
-                    return True
-            time.sleep(0.01)
-        return False
 
     # -- request handling (one worker thread; goals execute in threads of their own)
     def _serve(self) -> None:
@@ -270,19 +212,6 @@ class _DdsActionServer(abc.ABC):
         )
         ent.writers[service].write(msg)
 
-    def _current_state(self) -> NDArray[np.float64] | str:
-        st = self.source.latest()
-        if st is None or time.monotonic() - st.received > self.state_timeout:
-            return (
-                f"no recent joint state on {self.source.topic} (newest is "
-                f"{'missing' if st is None else f'{time.monotonic() - st.received:.2f} s old'})"
-            )
-        try:
-            q: NDArray[np.float64] = st.ordered(self.robot.joint_names)
-        except Exception as err:  # noqa: BLE001 - reported to the client
-            return str(err)
-        return q
-
     @property
     def ns(self) -> str:
         """The action name (what the ROS 1 servers call their namespace)."""
@@ -302,32 +231,7 @@ class _DdsActionServer(abc.ABC):
                 "a goal with this goal_id exists already",
             )
             return
-        with self._lock:
-            active = self._active
-        if active is not None:
-            active.request_stop("abort", "preempted by a new goal")
-            if active.thread is not None:
-                active.thread.join(timeout=10.0)
-                if active.thread.is_alive():  # never two goals streaming at once
-                    self._reject(
-                        sample,
-                        goal_id,
-                        self.invalid_code,
-                        "the running goal did not come to rest within 10 s of its preemption",
-                    )
-                    return
-        q_now = self._current_state()
-        if isinstance(q_now, str):
-            self._reject(sample, goal_id, self.invalid_code, q_now)
-            return
-        try:
-            code, text, prepared = self.prepare(sample.goal, q_now)
-        except Exception as err:  # noqa: BLE001 - a malformed goal is a rejected goal
-            code, text, prepared = (
-                self.invalid_code,
-                f"goal could not be read: {err}",
-                None,
-            )
+        code, text, prepared = self._admit_goal(lambda: sample.goal)
         if code != 0:
             self._reject(sample, goal_id, code, text)
             return
@@ -370,23 +274,10 @@ class _DdsActionServer(abc.ABC):
                     )
                 )
 
-        try:
-            out = execute_goal(
-                prepared,
-                self.sink,
-                self.source,
-                self.robot,
-                stream_config=self.stream_config,
-                health=self.health,
-                codes=self.goal_codes,
-                feedback=feedback,
-                feedback_every=self.feedback_every,
-                on_streamer=g.attach,
-            )
-        except Exception as err:  # noqa: BLE001 - the goal must end, whatever failed
-            text = f"execution failed: {err}"
+        out = self._run_goal(g, prepared, feedback)
+        if isinstance(out, str):
             self._finish(
-                g, STATUS_ABORTED, self.result(self.goal_codes.aborted, text, 0.0)
+                g, STATUS_ABORTED, self.result(self.goal_codes.aborted, out, 0.0)
             )
             return
         status = {"succeeded": STATUS_SUCCEEDED, "canceled": STATUS_CANCELED}.get(
@@ -482,7 +373,7 @@ class _DdsActionServer(abc.ABC):
         if canceling:
             self._publish_status()
         for g in canceling:
-            g.request_stop("cancel", "canceled by the client")
+            g.request("cancel", "canceled by the client")
         self._reply(
             "cancel_goal",
             sample,
@@ -575,20 +466,14 @@ class FollowJointTrajectoryDdsServer(_DdsActionServer):
                 None,
             )
 
-        def tol(items: Sequence[Any]) -> dict[str, jtc.JointTolerance]:
-            return {
-                t.name: jtc.JointTolerance(t.position, t.velocity, t.acceleration)
-                for t in items
-            }
-
         g = jtc.TrajectoryGoal(
             joint_names=tuple(tr.joint_names),
             time_from_start=[_seconds(p.time_from_start) for p in tr.points],
             positions=[list(p.positions) for p in tr.points],
             velocities=[list(p.velocities) for p in tr.points],
             accelerations=[list(p.accelerations) for p in tr.points],
-            path_tolerance=tol(goal.path_tolerance),
-            goal_tolerance=tol(goal.goal_tolerance),
+            path_tolerance=jtc.tolerances_from_msgs(goal.path_tolerance),
+            goal_tolerance=jtc.tolerances_from_msgs(goal.goal_tolerance),
             goal_time_tolerance=_seconds(goal.goal_time_tolerance),
             header_stamp=_seconds(tr.header.stamp),
         )
@@ -664,28 +549,10 @@ class EETrajectoryDdsServer(_DdsActionServer):
 
     def prepare(self, goal: Any, q_now: NDArray[np.float64]) -> tuple[int, str, Any]:
         """Null first pose, compose with FK(q_now), IK, validation (:mod:`.ee_action`)."""
-        if goal.robot and goal.robot != self.robot.name:
-            text = f"the goal is for robot {goal.robot!r}; this server drives {self.robot.name!r}"
-            return ee_action.INVALID_GOAL, text, None
-        poses = np.array(
-            [
-                [
-                    p.position.x,
-                    p.position.y,
-                    p.position.z,
-                    p.orientation.x,
-                    p.orientation.y,
-                    p.orientation.z,
-                    p.orientation.w,
-                ]
-                for p in goal.poses
-            ],
-            dtype=np.float64,
-        )
-        plan = ee_action.plan_ee_goal(
+        plan = ee_action.plan_ee_message(
             self.robot,
-            np.array([_seconds(d) for d in goal.time_from_start], dtype=np.float64),
-            poses.reshape(-1, 7),
+            goal,
+            [_seconds(d) for d in goal.time_from_start],
             q_now,
             tool=self.tool,
         )

@@ -19,7 +19,9 @@ and text instead of raising, as an action server must.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -40,6 +42,8 @@ __all__ = [
     "SUCCESSFUL",
     "EEPlan",
     "plan_ee_goal",
+    "plan_ee_message",
+    "poses_from_msgs",
 ]
 
 # Result codes of sloshlab_interfaces/ExecuteEETrajectory.
@@ -91,6 +95,75 @@ class EEPlan:
     def accepted(self) -> bool:
         """True when the goal may be executed."""
         return self.error_code == SUCCESSFUL
+
+
+def poses_from_msgs(poses: Iterable[Any]) -> NDArray[np.float64]:
+    """Stack ``geometry_msgs/Pose`` messages as pose rows.
+
+    Parameters
+    ----------
+    poses : iterable of Pose
+        Anything with ``position.{x,y,z}`` [m] and ``orientation.{x,y,z,w}``.
+
+    Returns
+    -------
+    ndarray, shape (n_poses, 7)
+        ``(x, y, z, qx, qy, qz, qw)`` per pose [m].
+    """
+    rows = [
+        [
+            p.position.x,
+            p.position.y,
+            p.position.z,
+            p.orientation.x,
+            p.orientation.y,
+            p.orientation.z,
+            p.orientation.w,
+        ]
+        for p in poses
+    ]
+    return np.array(rows, dtype=np.float64).reshape(-1, 7)
+
+
+def plan_ee_message(
+    robot: RobotModel,
+    goal: Any,
+    t: npt.ArrayLike,
+    q_current: npt.ArrayLike,
+    *,
+    tool: npt.ArrayLike | None = None,
+) -> EEPlan:
+    """Plan an ExecuteEETrajectory goal message (:func:`plan_ee_goal` on its poses).
+
+    Parameters
+    ----------
+    robot : RobotModel
+    goal : ExecuteEETrajectory goal
+        ``goal.robot`` (empty = any) and ``goal.poses``, relative poses.
+    t : array-like, shape (n_poses,)
+        ``goal.time_from_start`` in seconds [s] (the transports' durations differ).
+    q_current : array-like, shape (6,)
+        The robot's measured configuration [rad].
+    tool : array-like, shape (4, 4), optional
+        ``flange2tcp`` of the tool [m].
+
+    Returns
+    -------
+    EEPlan
+        ``INVALID_GOAL`` when the goal names another robot.
+    """
+    if goal.robot and goal.robot != robot.name:
+        text = (
+            f"the goal is for robot {goal.robot!r}; this server drives {robot.name!r}"
+        )
+        return EEPlan(INVALID_GOAL, text)
+    return plan_ee_goal(
+        robot,
+        np.asarray(t, dtype=np.float64),
+        poses_from_msgs(goal.poses),
+        q_current,
+        tool=tool,
+    )
 
 
 def plan_ee_goal(

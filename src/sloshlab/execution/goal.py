@@ -20,11 +20,18 @@ action promises, from the *measured* joints of a :class:`~.core.JointStateSource
 
 The ROS 1 actionlib servers (:mod:`.ros1_actions`), the rclpy servers (:mod:`.ros2`)
 and the Cyclone DDS action servers only translate messages around this function.
+The ROS 1 and DDS servers also share their goal handling, :class:`GoalServerCore`: a
+new goal preempts the running one and is rejected unless that one comes to rest within
+``preempt_wait`` (one goal at a time), is checked against the current joint state,
+and runs through :func:`execute_goal`; a stop asked before the goal streams is kept
+(:class:`GoalRun`).
 """
 
 from __future__ import annotations
 
+import abc
 import math
+import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -33,6 +40,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from sloshlab.errors import ConfigError
 from sloshlab.execution import jtc
 from sloshlab.execution.core import JointCommandSink, JointState, JointStateSource
 from sloshlab.execution.streamer import (
@@ -51,6 +59,8 @@ __all__ = [
     "SUCCEEDED",
     "GoalCodes",
     "GoalOutcome",
+    "GoalRun",
+    "GoalServerCore",
     "execute_goal",
 ]
 
@@ -62,6 +72,8 @@ _REST_MARGIN = 1.0
 _STALE = 0.05
 ABORTED = "aborted"
 CANCELED = "canceled"
+#: Why a running goal ends when a new goal arrives.
+PREEMPTED = "preempted by a new goal"
 
 
 @dataclass(frozen=True, slots=True)
@@ -447,3 +459,189 @@ def _wait_goal(
             tb.sleep_until(min(t_end, now + 0.002))
         if not math.isfinite(t_end):  # pragma: no cover - goal_time is finite
             return problem, err
+
+
+class GoalRun:
+    """A goal admitted for execution: its thread and, once streaming, its streamer.
+
+    A cancel or abort asked before the streamer exists is kept and applied when it is
+    attached, so no request is lost in the start-up window; a pending abort replaces a
+    pending cancel (the stronger stop wins).
+    """
+
+    __slots__ = ("_lock", "_pending", "_streamer", "thread")
+
+    def __init__(self) -> None:
+        self.thread: threading.Thread | None = None
+        self._streamer: Streamer | None = None
+        self._pending: tuple[str, str] | None = None
+        self._lock = threading.Lock()
+
+    def attach(self, streamer: Streamer) -> None:
+        """Keep the streamer; apply a cancel or abort asked before it existed."""
+        with self._lock:
+            self._streamer = streamer
+            pending = self._pending
+        if pending is not None:
+            self._apply(streamer, *pending)
+
+    def request(self, kind: str, reason: str) -> None:
+        """Cancel (``kind="cancel"``) or abort the goal, now or once it streams."""
+        with self._lock:
+            st = self._streamer
+            if st is None:
+                if self._pending is None or kind == "abort":
+                    self._pending = (kind, reason)
+                return
+        self._apply(st, kind, reason)
+
+    @staticmethod
+    def _apply(st: Streamer, kind: str, reason: str) -> None:
+        if kind == "cancel":
+            st.cancel(reason)
+        else:
+            st.abort(reason)
+
+
+class GoalServerCore(abc.ABC):
+    """Goal handling that the ROS 1 and the DDS action servers share.
+
+    A subclass sets :attr:`robot`, :attr:`sink`, :attr:`source`, :attr:`health`,
+    :attr:`stream_config`, :attr:`feedback_every` and :attr:`state_timeout` (through
+    :meth:`_configure` and its endpoints), keeps the running :class:`GoalRun` in
+    ``_active`` under ``_lock``, and translates the action's messages
+    (:meth:`prepare`, :meth:`result`, :meth:`feedback`).
+    """
+
+    #: Result codes per outcome (:data:`FJT_CODES` or :data:`EE_CODES`).
+    goal_codes: GoalCodes = FJT_CODES
+    #: Rejection code for a goal that cannot be read or has no current state to start from.
+    invalid_code: int = jtc.INVALID_GOAL
+    #: How long a new goal waits for the preempted one to come to rest [s]; if it is
+    #: still running then, the new goal is rejected: one goal at a time.
+    preempt_wait: float = 10.0
+
+    robot: Any
+    sink: Any
+    source: Any
+    health: Any
+    stream_config: StreamConfig
+    feedback_every: int
+    state_timeout: float
+    _lock: Any
+    _active: Any
+
+    def _configure(
+        self,
+        robot_name: str,
+        stream_config: StreamConfig | None,
+        feedback_rate: float,
+        state_timeout: float,
+    ) -> None:
+        """Set the robot, the stream options and the feedback period (500 Hz cycles)."""
+        from sloshlab.robots import get_robot
+
+        if not feedback_rate > 0 or not math.isfinite(feedback_rate):
+            msg = f"feedback_rate must be a finite rate > 0 Hz, got {feedback_rate}"
+            raise ConfigError(msg)
+        self.robot = get_robot(robot_name)
+        self.stream_config = stream_config or StreamConfig()
+        self.feedback_every = max(1, round(500.0 / feedback_rate))
+        self.state_timeout = state_timeout
+
+    # -- to be provided by subclasses
+    @abc.abstractmethod
+    def prepare(self, goal: Any, q_now: NDArray[np.float64]) -> tuple[int, str, Any]:
+        """Check a goal against the robot and the current joints: ``(code, text, prepared)``.
+
+        Code 0 accepts the goal.
+        """
+
+    @abc.abstractmethod
+    def result(self, code: int, text: str, progress: float) -> Any:
+        """Build the action's result message for an outcome code and text."""
+
+    @abc.abstractmethod
+    def feedback(
+        self,
+        k: int,
+        desired: NDArray[np.float64],
+        actual: JointState | None,
+        prepared: Any,
+    ) -> Any:
+        """Build the action's feedback message at stream cycle ``k``."""
+
+    # -- goal handling
+    def _current_state(self) -> NDArray[np.float64] | str:
+        """Return the measured joints [rad] in the robot's order, or why there are none."""
+        st = self.source.latest()
+        if st is None or time.monotonic() - st.received > self.state_timeout:
+            return (
+                f"no recent joint state on {self.source.topic} (newest is "
+                f"{'missing' if st is None else f'{time.monotonic() - st.received:.2f} s old'})"
+            )
+        try:
+            q: NDArray[np.float64] = st.ordered(self.robot.joint_names)
+        except Exception as err:  # noqa: BLE001 - reported to the client
+            return str(err)
+        return q
+
+    def _admit_goal(self, read_goal: Callable[[], Any]) -> tuple[int, str, Any]:
+        """Preempt the running goal, then check the new one: ``(code, text, prepared)``.
+
+        ``read_goal()`` returns the goal message; an error reading or preparing it is
+        a rejection with :attr:`invalid_code`, as is a preempted goal still running
+        after :attr:`preempt_wait` or a missing or stale joint state.
+        """
+        with self._lock:
+            active: GoalRun | None = self._active
+        if active is not None:
+            active.request("abort", PREEMPTED)
+            if active.thread is not None:
+                active.thread.join(timeout=self.preempt_wait)
+                if active.thread.is_alive():  # never two goals streaming to one driver
+                    text = (
+                        f"the running goal did not come to rest within "
+                        f"{self.preempt_wait:g} s of its preemption; one goal at a time"
+                    )
+                    return self.invalid_code, text, None
+        q_now = self._current_state()
+        if isinstance(q_now, str):
+            return self.invalid_code, q_now, None
+        try:
+            return self.prepare(read_goal(), q_now)
+        except Exception as err:  # noqa: BLE001 - a goal that cannot be read is rejected
+            return self.invalid_code, f"cannot read the goal: {err}", None
+
+    def _run_goal(
+        self,
+        run: GoalRun,
+        prepared: Any,
+        feedback: Callable[[int, NDArray[np.float64], JointState | None], None],
+    ) -> GoalOutcome | str:
+        """Execute an accepted goal; its outcome, or the text of an abort if that raised."""
+        try:
+            return execute_goal(
+                prepared,
+                self.sink,
+                self.source,
+                self.robot,
+                stream_config=self.stream_config,
+                health=self.health,
+                codes=self.goal_codes,
+                feedback=feedback,
+                feedback_every=self.feedback_every,
+                on_streamer=run.attach,
+            )
+        except Exception as err:  # noqa: BLE001 - the goal must end, whatever failed
+            return f"execution failed: {err}"
+
+    def wait_idle(self, timeout: float) -> bool:
+        """Wait up to ``timeout`` [s] until no goal is executing; True if idle."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            with self._lock:
+                if self._active is None:
+                    return True
+            time.sleep(0.01)
+        return False

@@ -35,8 +35,9 @@ Tolerances: 0 means the server default, -1 means unchecked (JointTolerance docs)
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -64,6 +65,7 @@ __all__ = [
     "PreparedGoal",
     "TrajectoryGoal",
     "prepare_goal",
+    "tolerances_from_msgs",
 ]
 
 SUCCESSFUL = 0
@@ -81,6 +83,13 @@ class JointTolerance:
     position: float = 0.0
     velocity: float = 0.0
     acceleration: float = 0.0
+
+
+def tolerances_from_msgs(items: Iterable[Any]) -> dict[str, JointTolerance]:
+    """Map ``control_msgs/JointTolerance`` messages by joint name."""
+    return {
+        t.name: JointTolerance(t.position, t.velocity, t.acceleration) for t in items
+    }
 
 
 @dataclass(frozen=True, slots=True)

@@ -22,7 +22,6 @@ start-up race (wait for the server, for the goal subscriber and for a status mes
 
 from __future__ import annotations
 
-import abc
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -32,17 +31,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from sloshlab.errors import ConfigError, RosError
+from sloshlab.errors import RosError
 from sloshlab.execution import ee_action, jtc
 from sloshlab.execution.core import JointState
 from sloshlab.execution.goal import (
     EE_CODES,
     FJT_CODES,
-    GoalCodes,
     GoalOutcome,
-    execute_goal,
+    GoalRun,
+    GoalServerCore,
 )
-from sloshlab.execution.streamer import StreamConfig, Streamer
+from sloshlab.execution.streamer import StreamConfig
 
 __all__ = [
     "ActionOutcome",
@@ -78,42 +77,12 @@ def _duration(rospy: Any, seconds: float) -> Any:
     return rospy.Duration(secs, nsecs)
 
 
-class _ActiveGoal:
-    """The goal being executed: its handle, thread and (once running) streamer.
-
-    A cancel or abort that arrives before the streamer exists is kept and applied when
-    it is attached, so no request is lost in the start-up window.
-    """
+class _ActiveGoal(GoalRun):
+    """The goal being executed: its actionlib goal handle, thread and streamer."""
 
     def __init__(self, gh: Any) -> None:
+        super().__init__()
         self.gh = gh
-        self.thread: threading.Thread = threading.Thread()
-        self._streamer: Streamer | None = None
-        self._pending: tuple[str, str] | None = None
-        self._lock = threading.Lock()
-
-    def attach(self, streamer: Streamer) -> None:
-        with self._lock:
-            self._streamer = streamer
-            pending = self._pending
-        if pending is not None:
-            self._apply(streamer, *pending)
-
-    def request(self, kind: str, reason: str) -> None:
-        with self._lock:
-            st = self._streamer
-            if st is None:
-                if self._pending is None or kind == "abort":
-                    self._pending = (kind, reason)
-                return
-        self._apply(st, kind, reason)
-
-    @staticmethod
-    def _apply(st: Streamer, kind: str, reason: str) -> None:
-        if kind == "cancel":
-            st.cancel(reason)
-        else:
-            st.abort(reason)
 
 
 def _sec(d: Any) -> float:
@@ -121,8 +90,8 @@ def _sec(d: Any) -> float:
     return float(d.to_sec()) if hasattr(d, "to_sec") else float(d)
 
 
-class _ExecServer(abc.ABC):
-    """Common goal handling of the two servers (subclasses prepare goals and results)."""
+class _ExecServer(GoalServerCore):
+    """actionlib transport of :class:`.goal.GoalServerCore` (subclasses translate messages)."""
 
     action_cls: Any = None
 
@@ -141,18 +110,11 @@ class _ExecServer(abc.ABC):
     ) -> None:
         from sloshlab.execution import ros1
         from sloshlab.execution.endpoints import open_endpoints
-        from sloshlab.robots import get_robot
 
         actionlib = _actionlib()
         import scipy.interpolate  # noqa: F401 - loaded now, not while the first goal waits
 
-        self.robot = get_robot(robot_name)
-        self.stream_config = stream_config or StreamConfig()
-        if not feedback_rate > 0:
-            msg = f"feedback_rate must be > 0 Hz, got {feedback_rate}"
-            raise ConfigError(msg)
-        self.feedback_every = max(1, round(500.0 / feedback_rate))
-        self.state_timeout = state_timeout
+        self._configure(robot_name, stream_config, feedback_rate, state_timeout)
         ros1.init_node("sloshlab_action_server")
         self.ns = ros1.resolve_name(ns)  # relative: in the node's namespace, remapped
         self.sink, self.source, self.health, self._closers = open_endpoints(
@@ -173,47 +135,7 @@ class _ExecServer(abc.ABC):
         )
         self.server.start()
 
-    # -- to be provided by subclasses
-    @abc.abstractmethod
-    def prepare(self, goal: Any, q_now: NDArray[np.float64]) -> tuple[int, str, Any]:
-        """Check a goal against the robot and the current joints: ``(code, text, prepared)``."""
-
-    @abc.abstractmethod
-    def result(self, code: int, text: str, progress: float) -> Any:
-        """Build the action's result message for an outcome code and text."""
-
-    @abc.abstractmethod
-    def feedback(
-        self,
-        k: int,
-        desired: NDArray[np.float64],
-        actual: JointState | None,
-        prepared: Any,
-    ) -> Any:
-        """Build the action's feedback message at stream cycle ``k``."""
-
-    #: Result codes per outcome (:data:`.goal.FJT_CODES` or :data:`.goal.EE_CODES`).
-    goal_codes: GoalCodes = FJT_CODES
-    #: Rejection code for a goal that cannot be prepared (no recent joint state, ...).
-    invalid_code: int = jtc.INVALID_GOAL
-    #: How long a new goal waits for the preempted one to come to rest [s]; if it is
-    #: still running then, the new goal is rejected (as the DDS servers do).
-    preempt_wait: float = 10.0
-
     # -- goal handling
-    def _current_state(self) -> NDArray[np.float64] | str:
-        st = self.source.latest()
-        if st is None or time.monotonic() - st.received > self.state_timeout:
-            return (
-                f"no recent joint state on {self.source.topic} (newest is "
-                f"{'missing' if st is None else f'{time.monotonic() - st.received:.2f} s old'})"
-            )
-        try:
-            q: NDArray[np.float64] = st.ordered(self.robot.joint_names)
-        except Exception as err:  # noqa: BLE001 - reported to the client
-            return str(err)
-        return q
-
     def _goal_cb(self, gh: Any) -> None:
         # actionlib calls this with its server lock held, and the running goal needs that
         # lock to report its end (set_aborted): waiting here for the preempted goal would
@@ -228,32 +150,8 @@ class _ExecServer(abc.ABC):
             self._admit_one(gh)
 
     def _admit_one(self, gh: Any) -> None:
-        with self._lock:
-            active = self._active
-        if active is not None:
-            active.request("abort", "preempted by a new goal")
-            active.thread.join(timeout=self.preempt_wait)
-            if active.thread.is_alive():  # never two goals streaming to one driver
-                self.n_goals += 1
-                text = (
-                    f"the running goal did not come to rest within {self.preempt_wait:g} s "
-                    "of its preemption; one goal at a time"
-                )
-                gh.set_rejected(self.result(self.invalid_code, text, 0.0), text)
-                return
         self.n_goals += 1
-        q_now = self._current_state()
-        if isinstance(q_now, str):
-            gh.set_rejected(self.result(self.invalid_code, q_now, 0.0), q_now)
-            return
-        try:
-            code, text, prepared = self.prepare(gh.get_goal(), q_now)
-        except Exception as err:  # noqa: BLE001 - a goal that cannot be read is rejected
-            code, text, prepared = (
-                self.invalid_code,
-                f"cannot read the goal: {err}",
-                None,
-            )
+        code, text, prepared = self._admit_goal(gh.get_goal)
         if code != 0:
             gh.set_rejected(self.result(code, text, 0.0), text)
             return
@@ -275,22 +173,9 @@ class _ExecServer(abc.ABC):
         def feedback(k: int, q: NDArray[np.float64], fb: JointState | None) -> None:
             gh.publish_feedback(self.feedback(k, q, fb, prepared))
 
-        try:
-            out = execute_goal(
-                prepared,
-                self.sink,
-                self.source,
-                self.robot,
-                stream_config=self.stream_config,
-                health=self.health,
-                codes=self.goal_codes,
-                feedback=feedback,
-                feedback_every=self.feedback_every,
-                on_streamer=run.attach,
-            )
-        except Exception as err:  # noqa: BLE001 - the goal must end, whatever failed
-            text = f"execution failed: {err}"
-            gh.set_aborted(self.result(self.goal_codes.aborted, text, 0.0), text)
+        out = self._run_goal(run, prepared, feedback)
+        if isinstance(out, str):
+            gh.set_aborted(self.result(self.goal_codes.aborted, out, 0.0), out)
             self._clear(run)
             return
         self.last_outcome = out
@@ -318,23 +203,14 @@ class _ExecServer(abc.ABC):
                 "cancel", "canceled by the client; the arm decelerated to rest"
             )
 
-    def wait_idle(self, timeout: float) -> bool:
-        """Wait until no goal is executing; True if idle."""
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            with self._lock:
-                if self._active is None:
-                    return True
-            time.sleep(0.01)
-        return False
-
     def close(self) -> None:
         """Stop any goal (decelerating to rest) and release the endpoints."""
         with self._lock:
             active = self._active
         if active is not None:
             active.request("abort", "server shutting down")
-            active.thread.join(timeout=10.0)
+            if active.thread is not None:
+                active.thread.join(timeout=10.0)
         for c in self._closers:
             c.close()
 
@@ -361,20 +237,14 @@ class FollowJointTrajectoryServer(_ExecServer):
         rospy = import_rospy()
         tr = goal.trajectory
 
-        def tol(items: Sequence[Any]) -> dict[str, jtc.JointTolerance]:
-            return {
-                t.name: jtc.JointTolerance(t.position, t.velocity, t.acceleration)
-                for t in items
-            }
-
         g = jtc.TrajectoryGoal(
             joint_names=tuple(tr.joint_names),
             time_from_start=[p.time_from_start.to_sec() for p in tr.points],
             positions=[list(p.positions) for p in tr.points],
             velocities=[list(p.velocities) for p in tr.points],
             accelerations=[list(p.accelerations) for p in tr.points],
-            path_tolerance=tol(goal.path_tolerance),
-            goal_tolerance=tol(goal.goal_tolerance),
+            path_tolerance=jtc.tolerances_from_msgs(goal.path_tolerance),
+            goal_tolerance=jtc.tolerances_from_msgs(goal.goal_tolerance),
             goal_time_tolerance=goal.goal_time_tolerance.to_sec(),
             header_stamp=tr.header.stamp.to_sec(),
         )
@@ -435,29 +305,11 @@ class EETrajectoryServer(_ExecServer):
 
     def prepare(self, goal: Any, q_now: NDArray[np.float64]) -> tuple[int, str, Any]:
         """Null first pose, compose with FK(q_now), IK, validation (:mod:`.ee_action`)."""
-        if goal.robot and goal.robot != self.robot.name:
-            text = f"the goal is for robot {goal.robot!r}; this server drives {self.robot.name!r}"
-            return ee_action.INVALID_GOAL, text, None
-        poses = np.array(
-            [
-                [
-                    p.position.x,
-                    p.position.y,
-                    p.position.z,
-                    p.orientation.x,
-                    p.orientation.y,
-                    p.orientation.z,
-                    p.orientation.w,
-                ]
-                for p in goal.poses
-            ],
-            dtype=np.float64,
-        )
-        plan = ee_action.plan_ee_goal(
+        plan = ee_action.plan_ee_message(
             self.robot,
+            goal,
             # duration[] (sloshlab_interfaces); plain seconds from an old client too
-            np.array([_sec(d) for d in goal.time_from_start], dtype=np.float64),
-            poses.reshape(-1, 7),
+            [_sec(d) for d in goal.time_from_start],
             q_now,
             tool=self.tool,
         )

@@ -480,20 +480,14 @@ class FollowJointTrajectoryServer(_Ros2ExecServer):
         def dur(d: Any) -> float:
             return float(d.sec + 1e-9 * d.nanosec)
 
-        def tol(items: Sequence[Any]) -> dict[str, jtc.JointTolerance]:
-            return {
-                t.name: jtc.JointTolerance(t.position, t.velocity, t.acceleration)
-                for t in items
-            }
-
         g = jtc.TrajectoryGoal(
             tuple(tr.joint_names),
             [dur(p.time_from_start) for p in tr.points],
             [list(p.positions) for p in tr.points],
             [list(p.velocities) for p in tr.points],
             [list(p.accelerations) for p in tr.points],
-            tol(goal.path_tolerance),
-            tol(goal.goal_tolerance),
+            jtc.tolerances_from_msgs(goal.path_tolerance),
+            jtc.tolerances_from_msgs(goal.goal_tolerance),
             dur(goal.goal_time_tolerance),
             float(tr.header.stamp.sec + 1e-9 * tr.header.stamp.nanosec),
         )
@@ -541,27 +535,13 @@ class EETrajectoryServer(_Ros2ExecServer):
 
     def prepare(self, goal: Any, q_now: NDArray[np.float64]) -> tuple[int, str, Any]:
         """Null first pose, compose with FK, IK (:func:`.ee_action.plan_ee_goal`)."""
-        poses = np.array(
-            [
-                [
-                    p.position.x,
-                    p.position.y,
-                    p.position.z,
-                    p.orientation.x,
-                    p.orientation.y,
-                    p.orientation.z,
-                    p.orientation.w,
-                ]
-                for p in goal.poses
-            ]
-        )
         plan = ee_action.plan_ee_goal(
             self.robot,
             np.array(  # builtin_interfaces/Duration[]
                 [float(d.sec + 1e-9 * d.nanosec) for d in goal.time_from_start],
                 dtype=np.float64,
             ),
-            poses.reshape(-1, 7),
+            ee_action.poses_from_msgs(goal.poses),
             q_now,
             tool=self.tool,
         )
