@@ -86,6 +86,34 @@ def procs(ros_master):
     pr.close()
 
 
+@pytest.fixture
+def roslaunch_env(ros_master, tmp_path):
+    """Environment for a real ``roslaunch`` of this repository's catkin package.
+
+    The node scripts start with ``#!/usr/bin/env python3``: a ``python3`` wrapper first on
+    ``PATH`` makes that this interpreter (a wrapper, not a symlink: a symlinked venv
+    interpreter loses the venv). ``ROS_PACKAGE_PATH`` finds ``ros/sloshlab_ros``.
+    """
+    assert shutil.which("roslaunch"), (
+        "roslaunch is missing (apt-get install python3-roslaunch)"
+    )
+    bindir = tmp_path / "bin"
+    bindir.mkdir()
+    wrapper = bindir / "python3"
+    wrapper.write_text(f'#!/bin/sh\nexec "{sys.executable}" "$@"\n')
+    wrapper.chmod(0o755)
+    pkg_path = [str(REPO / "ros")] + [
+        p for p in ("/opt/ros/noetic/share", "/usr/share") if Path(p).is_dir()
+    ]
+    return dict(
+        os.environ,
+        ROS_PACKAGE_PATH=":".join(pkg_path),
+        PYTHONPATH=str(REPO / "src"),
+        PATH=f"{bindir}:{os.environ['PATH']}",
+        ROS_MASTER_URI=ros_master,
+    )
+
+
 @pytest.fixture(scope="session")
 def ros_node(ros_master):
     """This test process' rospy node."""

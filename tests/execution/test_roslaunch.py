@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import os
-import shutil
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -44,27 +42,7 @@ def _pids_with(text: str) -> list[int]:
         pytest.param("mujoco", marks=pytest.mark.sim),
     ],
 )
-def test_driver_side_launch_file(ros_master, ros_node, robot, tmp_path, robot_node):
-    assert shutil.which("roslaunch"), (
-        "roslaunch is missing (apt-get install python3-roslaunch)"
-    )
-    # the node scripts start with '#!/usr/bin/env python3': make that this interpreter
-    bindir = tmp_path / "bin"
-    bindir.mkdir()
-    # (a wrapper, not a symlink: a symlinked venv interpreter loses the venv)
-    wrapper = bindir / "python3"
-    wrapper.write_text(f'#!/bin/sh\nexec "{sys.executable}" "$@"\n')
-    wrapper.chmod(0o755)
-    pkg_path = [str(REPO / "ros")] + [
-        p for p in ("/opt/ros/noetic/share", "/usr/share") if Path(p).is_dir()
-    ]
-    env = dict(
-        os.environ,
-        ROS_PACKAGE_PATH=":".join(pkg_path),
-        PYTHONPATH=str(REPO / "src"),
-        PATH=f"{bindir}:{os.environ['PATH']}",
-        ROS_MASTER_URI=ros_master,
-    )
+def test_driver_side_launch_file(roslaunch_env, ros_node, robot, tmp_path, robot_node):
     tag = f"/rl{os.getpid()}"
     # the nodes' options are ROS parameters: the robot's YAML, edited as a user would
     params = yaml.safe_load(
@@ -88,7 +66,7 @@ def test_driver_side_launch_file(ros_master, ros_node, robot, tmp_path, robot_no
         cmd.append("simulated_robot:=true")
     proc = subprocess.Popen(
         cmd,
-        env=env,
+        env=roslaunch_env,
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,

@@ -8,11 +8,8 @@ on a command line), not as ``$(eval ...)`` glue that assembles flags.
 from __future__ import annotations
 
 import os
-import shutil
 import signal
 import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 from _exec_support import REPO
@@ -46,9 +43,8 @@ def test_stream_checks_its_ros_parameters(procs, tmp_path, q_start, smooth_move)
 
 
 def test_play_csv_launch_file_streams_with_parameters(
-    procs, ros_master, tmp_path, q_start, smooth_move
+    procs, roslaunch_env, tmp_path, q_start, smooth_move
 ):
-    assert shutil.which("roslaunch"), "roslaunch is missing (python3-roslaunch)"
     launch = (REPO / "ros/sloshlab_ros/launch/play_csv.launch").read_text()
     assert "$(eval" not in launch
     tag = f"/pc{os.getpid()}"
@@ -64,22 +60,6 @@ def test_play_csv_launch_file_streams_with_parameters(
     t, q = smooth_move(q_start, [0.1, 0, 0, 0, 0, 0.1], 0.6)
     csv = write_joint_csv(tmp_path / "joints.csv", t, q)
     log = tmp_path / "play.mcap"
-    # the node scripts start with '#!/usr/bin/env python3': make that this interpreter
-    bindir = tmp_path / "bin"
-    bindir.mkdir()
-    wrapper = bindir / "python3"
-    wrapper.write_text(f'#!/bin/sh\nexec "{sys.executable}" "$@"\n')
-    wrapper.chmod(0o755)
-    pkg_path = [str(REPO / "ros")] + [
-        p for p in ("/opt/ros/noetic/share", "/usr/share") if Path(p).is_dir()
-    ]
-    env = dict(
-        os.environ,
-        ROS_PACKAGE_PATH=":".join(pkg_path),
-        PYTHONPATH=str(REPO / "src"),
-        PATH=f"{bindir}:{os.environ['PATH']}",
-        ROS_MASTER_URI=ros_master,
-    )
     proc = subprocess.Popen(
         [
             "roslaunch",
@@ -92,7 +72,7 @@ def test_play_csv_launch_file_streams_with_parameters(
             "watchdog_ms:=1000.0",  # ... and delivers joint states in bursts
             f"log:={log}",
         ],
-        env=env,
+        env=roslaunch_env,
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
