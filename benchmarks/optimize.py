@@ -54,6 +54,20 @@ def main() -> None:
     ap.add_argument("--ocp-iterations", type=int, default=250)
     ap.add_argument("--ocp-warm-fir", action="store_true")
     ap.add_argument("--profile", action="store_true", help="print a cProfile summary")
+    ap.add_argument(
+        "--tilt",
+        type=float,
+        default=None,
+        help="tilt compensation factor in [0, 1] (default: no tilt)",
+    )
+    ap.add_argument("--tilt-smoothing-s", type=float, default=0.05)
+    ap.add_argument("--model", default=None, help="default: NL2, multimode with --tilt")
+    ap.add_argument(
+        "--check-model",
+        action="append",
+        default=None,
+        help="repeatable; default: multimode without --tilt, none with it",
+    )
     args = ap.parse_args()
     robot = get_robot("smartsix")
     tray = lab_tray_2025()
@@ -64,6 +78,14 @@ def main() -> None:
         ocp_knots=args.ocp_knots,
         ocp_iterations=args.ocp_iterations,
         ocp_warm_fir=args.ocp_warm_fir,
+        tilt=args.tilt,
+        tilt_smoothing=args.tilt_smoothing_s,
+        model=args.model or ("multimode" if args.tilt is not None else "NL2"),
+        check_models=tuple(
+            args.check_model
+            if args.check_model is not None
+            else (() if args.tilt is not None else ("multimode",))
+        ),
     )
     # warm-up (numba compilation) and the unit of work
     cands = [Candidate((1.0 + 0.05 * k, 0.5, 0.5)) for k in range(8)]
@@ -94,7 +116,14 @@ def main() -> None:
         f"unshaped thesis law {res.baseline[1].duration if res.baseline else float('nan'):.3f} s; "
         f"kinematic bound {res.kinematic_bound:.3f} s; rigid-body bound "
         f"{res.rigid_body_bound if res.rigid_body_bound is not None else float('nan'):.3f} s"
+        + (
+            f", with tilt {res.rigid_body_bound_tilt:.3f} s"
+            if res.rigid_body_bound_tilt is not None
+            else ""
+        )
     )
+    if res.tilt_angle is not None:
+        print(f"max tilt: {np.degrees(np.abs(res.tilt_angle).max()):.2f} deg")
     print(
         f"kinematic use of the optimum: speed {res.evaluation.speed_ratio:.3f}, "
         f"acceleration {res.evaluation.accel_ratio:.3f}"

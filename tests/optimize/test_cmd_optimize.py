@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -11,8 +10,7 @@ import pytest
 from sloshlab.cli.main import main
 from sloshlab.robots import get_robot
 from sloshlab.trajectory.io import absolute_tcp_poses, read_ee_csv, read_joint_csv
-
-Q_START = np.array([1.9191434, -0.329823, -2.0862852, 0.0, -1.7564623, 1.8224493])
+from tests.optimize.conftest import Q_START, run_optimize
 
 
 @pytest.fixture
@@ -30,9 +28,8 @@ def test_optimize_writes_the_motion_and_its_summary(
 ) -> None:
     tray = Path(__file__).resolve().parents[2] / "examples" / "trays" / "lab_2025.yaml"
     out = tmp_path / "out"
-    code = main(
+    code, s = run_optimize(
         [
-            "optimize",
             str(joint_path),
             "--joints",
             "--tray",
@@ -47,12 +44,10 @@ def test_optimize_writes_the_motion_and_its_summary(
             "trapezoidal",
             "--settle-s",
             "0.6",
-            "-o",
-            str(out),
-        ]
+        ],
+        out,
     )
     assert code == 0
-    s = json.loads((out / "summary.json").read_text())
     assert s["model"] == "L2"
     assert [c["name"] for c in s["containers"]] == ["c1", "c2", "c3", "c4"]
     assert all(c["peak_pred_mm"] <= 15.0 - 0.5 + 1e-9 for c in s["containers"])
@@ -142,9 +137,8 @@ def test_single_container_on_an_ee_path_keeps_the_path(tmp_path: Path) -> None:
     src = tmp_path / "ee_in.csv"
     write_ee_csv(src, u * 2.0, pose, layout="thesis")
     out = tmp_path / "out"
-    code = main(
+    code, summary = run_optimize(
         [
-            "optimize",
             str(src),
             "--q0",
             "translrotdec",
@@ -164,12 +158,10 @@ def test_single_container_on_an_ee_path_keeps_the_path(tmp_path: Path) -> None:
             "trapezoidal",
             "--settle-s",
             "0.6",
-            "-o",
-            str(out),
-        ]
+        ],
+        out,
     )
     assert code == 0
-    summary = json.loads((out / "summary.json").read_text())
     assert summary["containers"][0]["eta_lim_mm"] == pytest.approx(5.0)
     assert summary["containers"][0]["peak_pred_mm"] <= 4.5 + 1e-9
     ee = read_ee_csv(out / "ee.csv")
@@ -225,11 +217,10 @@ def test_a_family_gives_the_optimum_of_its_ee_file(tmp_path: Path) -> None:
     )
     from_file, from_family = tmp_path / "file", tmp_path / "family"
     q0 = ["--q0", "translrotdec"]  # the family's own start configuration
-    assert main(["optimize", str(ee), *q0, *CHEAP, "-o", str(from_file)]) == 0
+    code_a, a = run_optimize([str(ee), *q0, *CHEAP], from_file)
     fam = ["--family", "translrotdec", *FAMILY]
-    assert main(["optimize", *fam, *CHEAP, "-o", str(from_family)]) == 0
-    a = json.loads((from_file / "summary.json").read_text())
-    b = json.loads((from_family / "summary.json").read_text())
+    code_b, b = run_optimize([*fam, *CHEAP], from_family)
+    assert code_a == code_b == 0
     assert b["duration_s"] == pytest.approx(a["duration_s"], abs=1e-9)
     assert b["containers"][0]["peak_pred_mm"] == pytest.approx(
         a["containers"][0]["peak_pred_mm"], rel=1e-6
@@ -281,17 +272,10 @@ def test_sweep_on_a_local_dask_cluster_gives_the_serial_rows(
 ) -> None:
     """``--sweep --workers 1`` (the campaign's LocalCluster) == ``--sweep`` serial."""
     pytest.importorskip("distributed")
-    common = [
-        "optimize",
-        str(joint_path),
-        "--joints",
-        *CHEAP,
-        "--sweep",
-    ]
-    assert main([*common, "-o", str(tmp_path / "serial")]) == 0
-    assert main([*common, "--workers", "1", "-o", str(tmp_path / "dask")]) == 0
-    a = json.loads((tmp_path / "serial" / "summary.json").read_text())
-    b = json.loads((tmp_path / "dask" / "summary.json").read_text())
+    common = [str(joint_path), "--joints", *CHEAP, "--sweep"]
+    code_a, a = run_optimize(common, tmp_path / "serial")
+    code_b, b = run_optimize([*common, "--workers", "1"], tmp_path / "dask")
+    assert code_a == code_b == 0
     ra, rb = a["robustness_sweep"], b["robustness_sweep"]
     assert ra["executor"] == "serial"
     assert rb["executor"] == "dask, local cluster of 1 workers"

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from sloshlab.cli.main import main
 from sloshlab.design import DesignOptions, DesignPath, DesignResult, optimize_motion
 from sloshlab.design.verify import (
     filmed_container,
@@ -22,9 +20,9 @@ from sloshlab.robots.path import solve_relative_tcp_path
 from sloshlab.sloshing import Container
 from sloshlab.sloshing.tray import Tray, TrayContainer
 from sloshlab.trajectory.io import EETrajectory, read_ee_csv, read_joint_csv
+from tests.optimize.conftest import Q_START, run_optimize
 
 #: Start of the lab's 2025 arc (first row of TO_arc_0.015eta_lim_4containers_180_deg.csv).
-Q_START = np.array([1.9191434, -0.329823, -2.0862852, 0.0, -1.7564623, 1.8224493])
 
 
 @pytest.fixture(scope="module")
@@ -108,9 +106,8 @@ def test_verdict_refuses_a_nan_measurement(
 def test_optimize_verify_end_to_end(tmp_path: Path) -> None:
     """One container, a short TranslRotDec: executed, filmed, measured, judged."""
     out = tmp_path / "out"
-    code = main(
+    code, s = run_optimize(
         [
-            "optimize",
             "--family",
             "translrotdec",
             "theta=30",
@@ -133,11 +130,9 @@ def test_optimize_verify_end_to_end(tmp_path: Path) -> None:
             "--settle-s",
             "0.6",
             "--verify",
-            "-o",
-            str(out),
-        ]
+        ],
+        out,
     )
-    s = json.loads((out / "summary.json").read_text())
     v = s["verification"]
     assert code == (0 if v["within_limit"] else 3)
     assert v["container"] == "c1" and v["eta_lim_mm"] == pytest.approx(10.0)

@@ -35,6 +35,15 @@ summary.json and report.md (duration vs the unshaped thesis law, the kinematic b
 optional --compare-joints / --bound-joints motions; peak per container and model
 against eta_lim).
 
+--tilt off|full|FACTOR tilts the tray to compensate the acceleration (thesis eqs.
+2.30-2.31, S7 eqs. 13-15): its axis leans toward a - g of the containers' mode-1
+pendulum-mass centroid, which is also the rotation centre (the compensation is exact
+only there), the desired yaw kept; FACTOR in [0, 1] is the fraction of the full tilt
+angle. The tilted poses are solved by IK, and the joint limits and the models see the
+tilted motion. --tilt-smoothing-s and --law-smoothing-s smooth the acceleration the
+tilt follows (both cost duration, reported); NL2/L2 ignore tilt, so with --tilt the
+default model is multimode.
+
 --sweep predicts the optimum over the 27-point omega/zeta/fill grid (--omega-rel,
 --zeta-scale, --fill-rel); with --workers N or --scheduler ADDRESS it runs on Dask,
 the same flags and cluster as `sloshlab run`, with the same rows as serial.
@@ -121,13 +130,42 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         default=0.5,
         help="declared margin below eta_lim [mm]",
     )
-    p.add_argument("--model", default="NL2", help="model optimised with (default NL2)")
+    p.add_argument(
+        "--model",
+        default=None,
+        help="model optimised with (default NL2; with --tilt multimode, as NL2 "
+        "ignores tilt)",
+    )
     p.add_argument(
         "--check-model",
         action="append",
         default=None,
         help="further model whose peaks must also hold (repeatable; default "
-        "multimode; 'none' for no check model)",
+        "multimode, none with --tilt; 'none' for no check model)",
+    )
+    p.add_argument(
+        "--tilt",
+        default="off",
+        metavar="off|full|FACTOR",
+        help="tilt compensation: the tray axis leans toward a - g of the containers' "
+        "pendulum-mass centroid (the rotation centre), yaw kept; FACTOR in [0, 1] is "
+        "the fraction of the full tilt angle (full = 1; default off)",
+    )
+    p.add_argument(
+        "--tilt-smoothing-s",
+        type=float,
+        default=0.05,
+        help="--tilt: width of each of the two centred moving averages of the "
+        "compensation acceleration [s] (0.05); the tilt starts this long before the "
+        "translation and ends as long after it, both counted in the duration",
+    )
+    p.add_argument(
+        "--law-smoothing-s",
+        type=float,
+        default=0.0,
+        help="width of each of two moving averages (FIR stages) applied to the time "
+        "law itself [s] (0: none); makes the path acceleration C1, which a tilt that "
+        "follows it needs; the law gets twice this longer",
     )
     p.add_argument(
         "--safety-factor",
@@ -270,13 +308,16 @@ def _run(args: argparse.Namespace) -> int:
             ),
             tool_offset=(float(xyz[0]), float(xyz[1]), float(xyz[2])),
         )
-    checks = args.check_model if args.check_model is not None else ["multimode"]
+    tilt = _tilt_factor(args.tilt)
+    model = args.model or ("NL2" if tilt is None else "multimode")
+    default_checks = ["multimode"] if tilt is None else ["none"]
+    checks = args.check_model if args.check_model is not None else default_checks
     checks = [] if checks == ["none"] else checks
     zs = parse_vector(args.zeta_scale, 2, name="--zeta-scale")
     ranges = RobustRanges(args.omega_rel, (zs[0], zs[1]), args.fill_rel)
     ratios = parse_vector(args.ratios, 2, name="--ratios")
     opts = DesignOptions(
-        model=args.model,
+        model=model,
         check_models=tuple(checks),
         eta_lim=args.eta_lim_mm * 1e-3,
         margin=args.margin_mm * 1e-3,
@@ -291,6 +332,9 @@ def _run(args: argparse.Namespace) -> int:
         ocp_knots=args.ocp_knots,
         ocp_iterations=args.ocp_iterations,
         ocp_warm_fir=args.ocp_warm_fir,
+        tilt=tilt,
+        tilt_smoothing=args.tilt_smoothing_s,
+        law_smoothing=args.law_smoothing_s,
     )
     if (args.path is None) == (args.family is None):
         msg = "give the path file or --family NAME KEY=VALUE ..., one of the two"
@@ -365,6 +409,25 @@ def _run(args: argparse.Namespace) -> int:
         if not v["within_limit"]:
             return 3
     return 0
+
+
+def _tilt_factor(text: str) -> float | None:
+    """``--tilt``: None for off, 1 for full, else a factor in [0, 1]."""
+    from sloshlab.errors import ConfigError
+
+    word = text.strip().lower()
+    if word == "off":
+        return None
+    if word == "full":
+        return 1.0
+    try:
+        k = float(word)
+    except ValueError:
+        k = float("nan")
+    if not (0.0 <= k <= 1.0):
+        msg = f"--tilt must be off, full or a factor in [0, 1], got {text!r}"
+        raise ConfigError(msg)
+    return k
 
 
 def _value(text: str) -> float | str:

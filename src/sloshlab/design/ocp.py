@@ -464,6 +464,11 @@ def ocp_optimize(
 
     def note(y: NDArray[np.float64], ev: Evaluation) -> NDArray[np.float64]:
         g = _log_margins(ev, lim, margin)
+        if opts.tilt is not None:
+            # the tilt's wrist motion is not in the linear rows: the sampled
+            # kinematic margin joins the constraint
+            worst = max(ev.speed_ratio, ev.accel_ratio, 1e-6)
+            g = np.append(g, -math.log(worst) if ev.position_ok else -1.0)
         cache[y.tobytes()] = g
         if ev.feasible:
             record.append((ev.duration, law_of(y), ev))

@@ -361,6 +361,26 @@ class DesignOptions:
     ocp_warm_fir : bool
         Also warm-start the optimal control from the FIR ratio optimum (its
         differential evolution first); the shorter of the two is returned.
+    tilt : float or None
+        Tilt compensation (:mod:`sloshlab.design.tilt`): the tray axis leans toward
+        ``a - g`` of the compensation point (the containers' mode-1 pendulum-mass
+        centroid, also the rotation centre), the yaw kept; the value is the
+        compensation factor in [0, 1] (the fraction of the full tilt angle). None:
+        no tilt. The tilted poses are solved by IK per sample (the branch nearest
+        the untilted joints, continuity checked), and the joint limits and the
+        models see the tilted motion.
+    tilt_smoothing : float
+        Width of each of the two centred moving averages applied to the
+        compensation acceleration [s] (C1 acceleration, continuous orientation and
+        bounded wrist acceleration). The tray starts tilting this long before the
+        translation and ends as long after it; both count in the duration.
+    law_smoothing : float
+        Width of each of two moving averages (FIR stages) applied to the time law
+        ``s(t)`` itself [s], for any shape; 0: none. They make ``s_ddot`` C1 (a
+        knot law's is piecewise constant), so that the tilt that follows the
+        acceleration has a bounded angular acceleration; the law gets ``2 *
+        law_smoothing`` longer. Their taps are positive, so the law stays on the
+        path.
     """
 
     model: str = "NL2"
@@ -390,6 +410,9 @@ class DesignOptions:
     ocp_solver: str = "cobyla"
     ocp_trust_radius: float = 0.1
     ocp_restarts: int = 1
+    tilt: float | None = None
+    tilt_smoothing: float = 0.05
+    law_smoothing: float = 0.0
 
     def __post_init__(self) -> None:
         for m in (self.model, *self.check_models):
@@ -447,6 +470,17 @@ class DesignOptions:
             raise ConfigError(msg)
         if not (math.isfinite(self.settle) and self.settle >= 0):
             msg = f"settle must be >= 0 s, got {self.settle!r}"
+            raise ConfigError(msg)
+        if self.tilt is not None and not (
+            math.isfinite(self.tilt) and 0.0 <= self.tilt <= 1.0
+        ):
+            msg = f"tilt (compensation factor) must be in [0, 1], got {self.tilt!r}"
+            raise ConfigError(msg)
+        if not (math.isfinite(self.tilt_smoothing) and self.tilt_smoothing >= 0):
+            msg = f"tilt_smoothing must be >= 0 s, got {self.tilt_smoothing!r}"
+            raise ConfigError(msg)
+        if not (math.isfinite(self.law_smoothing) and self.law_smoothing >= 0):
+            msg = f"law_smoothing must be >= 0 s, got {self.law_smoothing!r}"
             raise ConfigError(msg)
 
     @property
@@ -522,19 +556,59 @@ def _kinematics(
     return vr, ar, pos_ok
 
 
+def _smoothed_law(
+    prof: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+    dt: float,
+    width: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Two causal moving averages of ``width`` seconds applied to a law and its rates.
+
+    Convolution commutes with differentiation, so the rates of the smoothed law are
+    the smoothed rates. The law gets ``2 (w - 1)`` samples longer (``w`` the width in
+    samples) and ends at rest at s = 1.
+    """
+    if width <= 0:
+        return prof
+    w = max(int(round(width / dt)), 1)
+    box = np.full(w, 1.0 / w)
+    out = []
+    for x, fill in zip(prof, (1.0, 0.0, 0.0), strict=True):
+        y = x
+        for _ in range(2):
+            y = np.convolve(np.concatenate([y, np.full(w - 1, fill)]), box)[
+                : y.shape[0] + w - 1
+            ]
+        out.append(np.asarray(y, dtype=np.float64))
+    out[0][-1] = 1.0
+    out[1][-1] = 0.0
+    out[2][-1] = 0.0
+    return out[0], out[1], out[2]
+
+
 def _padded(
-    cands: Sequence[Candidate | KnotLaw], dt: float, settle: float
+    cands: Sequence[Candidate | KnotLaw],
+    dt: float,
+    settle: float,
+    *,
+    lead: int = 0,
+    law_smoothing: float = 0.0,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], list[int]]:
-    profs = [c.profile(dt) for c in cands]
-    lengths = [p[0].shape[0] for p in profs]
-    n = max(lengths) + int(round(settle / dt))
+    """Laws on one grid: ``lead`` rest samples at s = 0, the law, then rest at s = 1.
+
+    The returned lengths count ``lead`` samples before and after each law (the tilt's
+    lead and tail, see :mod:`sloshlab.design.tilt`).
+    """
+    profs = [_smoothed_law(c.profile(dt), dt, law_smoothing) for c in cands]
+    lengths = [p[0].shape[0] + 2 * lead for p in profs]
+    n = max(p[0].shape[0] for p in profs) + lead + max(int(round(settle / dt)), lead)
     S = np.ones((len(cands), n))
     SD = np.zeros((len(cands), n))
     SDD = np.zeros((len(cands), n))
+    S[:, :lead] = 0.0
     for i, (s, sd, sdd) in enumerate(profs):
-        S[i, : s.shape[0]] = s
-        SD[i, : s.shape[0]] = sd
-        SDD[i, : s.shape[0]] = sdd
+        S[i, lead : lead + s.shape[0]] = s
+        SD[i, lead : lead + s.shape[0]] = sd
+        SDD[i, lead : lead + s.shape[0]] = sdd
     return S, SD, SDD, lengths
 
 
@@ -547,6 +621,7 @@ class _Realised:
     tcp2world: NDArray[np.float64]
     lengths: list[int]
     ik_ok: list[bool]
+    tilt: NDArray[np.float64] | None = None
 
 
 def _realise(
@@ -555,15 +630,46 @@ def _realise(
     opts: DesignOptions,
     *,
     settle: float,
+    tray: Tray | None = None,
 ) -> _Realised:
-    """Sample the candidates (padded at rest to one grid) into joints and tray poses."""
+    """Sample the candidates (padded at rest to one grid) into joints and tray poses.
+
+    With ``opts.tilt`` (``tray`` then required: its compensation point) the tray
+    poses are tilt-compensated, the joints solved by IK, and their speeds and
+    accelerations are central finite differences of the sampled joints.
+    """
     dt = opts.dt
-    S, SD, SDD, lengths = _padded(cands, dt, settle)
+    lead = 0
+    if opts.tilt is not None:
+        from sloshlab.design.tilt import smoothing_samples
+
+        lead = smoothing_samples(opts.tilt_smoothing, dt) if opts.tilt_smoothing else 1
+    S, SD, SDD, lengths = _padded(
+        cands, dt, settle, lead=lead, law_smoothing=opts.law_smoothing
+    )
     q, qd, qdd = path.joints(S, SD, SDD)
     t = np.asarray(np.arange(S.shape[1]) * dt, dtype=np.float64)
     T = path.robot.fk(q) @ path.flange2tcp
     ok = [True] * len(cands)
-    return _Realised(t, q, qd, qdd, T, lengths, ok)
+    if opts.tilt is None:
+        return _Realised(t, q, qd, qdd, T, lengths, ok)
+    from sloshlab.design.tilt import compensation_point, tilted_joints, tilted_poses
+
+    if tray is None:
+        msg = "tilt compensation needs the tray (its compensation point)"
+        raise ConfigError(msg)
+    Tt, angle, up_ok = tilted_poses(
+        T, dt, compensation_point(tray), opts.tilt, opts.tilt_smoothing
+    )
+    qt, oks = tilted_joints(path.robot, path.flange2tcp, Tt, q, dt)
+    oks = oks & up_ok
+    qd = np.gradient(qt, dt, axis=1)
+    qdd = np.zeros_like(qt)
+    qdd[:, 1:-1] = (qt[:, 2:] - 2.0 * qt[:, 1:-1] + qt[:, :-2]) / (dt * dt)
+    T = path.robot.fk(qt) @ path.flange2tcp
+    return _Realised(
+        t, qt, qd, qdd, T, lengths, [bool(x) for x in oks], np.asarray(angle)
+    )
 
 
 def evaluate_candidates(
@@ -590,7 +696,7 @@ def evaluate_candidates(
     list of Evaluation
     """
     dt = opts.dt
-    mo = _realise(path, cands, opts, settle=opts.settle if sloshing else 0.0)
+    mo = _realise(path, cands, opts, settle=opts.settle if sloshing else 0.0, tray=tray)
     lengths = mo.lengths
     kin = [
         _kinematics(path, mo.q[i], mo.qd[i], mo.qdd[i], opts)
@@ -819,7 +925,15 @@ class DesignResult:
     options : DesignOptions
     rigid_body_bound : float or None
         Time-optimal free-form law under the joint limits alone [s]
-        (:func:`sloshlab.design.ocp.rigid_body_bound`), for ``shape="ocp"``.
+        (:func:`sloshlab.design.ocp.rigid_body_bound`), for ``shape="ocp"``,
+        without tilt.
+    rigid_body_bound_tilt : float or None
+        With ``options.tilt``: the shortest scaling of that law whose tilted motion
+        respects the joint limits [s] (the tilt's lead and tail included), for
+        ``shape="ocp"``. An upper estimate of the bound with tilt (the law's shape is
+        the untilted optimum's).
+    tilt_angle : ndarray, shape (n,) or None
+        Tilt of the tray from the untilted pose [rad], with ``options.tilt``.
     """
 
     candidate: Candidate | KnotLaw
@@ -837,6 +951,8 @@ class DesignResult:
     wall_time: float
     options: DesignOptions
     rigid_body_bound: float | None = None
+    rigid_body_bound_tilt: float | None = None
+    tilt_angle: NDArray[np.float64] | None = None
 
     @property
     def duration(self) -> float:
@@ -888,6 +1004,7 @@ def optimize_motion(
     filt = _filter_of(tray, opts)
     best: tuple[Candidate | KnotLaw, Evaluation]
     rigid: float | None = None
+    rigid_tilt: float | None = None
     thesis: tuple[Candidate, Evaluation] | None = None
     if opts.shape == "ocp":
         from sloshlab.design.ocp import knot_law_from_profile, ocp_optimize
@@ -895,6 +1012,15 @@ def optimize_motion(
 
         bound_law = _rigid(path, opts, n_knots=opts.ocp_knots)
         rigid = bound_law.duration(opts.dt)
+        if opts.tilt is not None:
+            from sloshlab.design.ocp import shortest_scaling
+
+            def evaluate_kin(laws: Sequence[KnotLaw]) -> list[Evaluation]:
+                return evaluate_candidates(path, tray, laws, opts, sloshing=False)
+
+            rigid_tilt = shortest_scaling(path, evaluate_kin, opts, bound_law, counter)[
+                1
+            ].duration
         # warm starts: the rigid-body law and the thesis' FIR law (both scaled)
         thesis = _shortest(path, tray, opts, (0.5, 0.5), (None, 0.0), counter)
         s, sd, _ = thesis[0].profile(opts.dt)
@@ -992,7 +1118,7 @@ def optimize_motion(
             )
         base = thesis
     cand, ev = best
-    mo = _realise(path, [cand], opts, settle=opts.settle)
+    mo = _realise(path, [cand], opts, settle=opts.settle, tray=tray)
     n = mo.lengths[0]
     ms = tray_motions_batch(mo.t, mo.tcp2world, tray)[0]
     preds = {m: predict_trays([ms], tray, m)[0] for m in opts.models}
@@ -1012,6 +1138,8 @@ def optimize_motion(
         wall_time=time.perf_counter() - t0,
         options=opts,
         rigid_body_bound=rigid,
+        rigid_body_bound_tilt=rigid_tilt,
+        tilt_angle=None if mo.tilt is None else mo.tilt[0, :n],
     )
 
 
@@ -1035,7 +1163,7 @@ def robustness_sweep(
     """
     rng = ranges or RobustRanges()
     opts = result.options
-    mo = _realise(path, [result.candidate], opts, settle=opts.settle)
+    mo = _realise(path, [result.candidate], opts, settle=opts.settle, tray=tray)
     ms = tray_motions_batch(mo.t, mo.tcp2world, tray)[0]
     per = [rng.variants(c.container, full=True) for c in tray.containers]
     rows: list[dict[str, Any]] = []

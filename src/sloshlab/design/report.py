@@ -164,8 +164,21 @@ def write_outputs(
                 "peaks_mm_by_model": {
                     m: float(p.peaks[i]) * 1e3 for m, p in result.predictions.items()
                 },
+                "eta_over_lim_by_model": {
+                    m: float(p.peaks[i] / result.eta_lim[i])
+                    for m, p in result.predictions.items()
+                },
             }
         )
+    robot = path.robot
+    speed_use = np.abs(result.qd).max(axis=0) / (
+        robot.velocity_limits / opts.speed_factor
+    )
+    accel_use = (
+        np.abs(result.qdd).max(axis=0) / (robot.acceleration_limits * opts.accel_factor)
+        if robot.acceleration_limits is not None
+        else None
+    )
     base = result.baseline
     cand = result.candidate
     law: dict[str, Any]
@@ -198,6 +211,10 @@ def write_outputs(
             "accel_factor": opts.accel_factor,
             "ik_continuous": True,
             "ik_max_joint_deviation_rad": ik_dev,
+            "speed_use_per_joint": [float(x) for x in speed_use],
+            "accel_use_per_joint": None
+            if accel_use is None
+            else [float(x) for x in accel_use],
         },
         "unshaped_duration_s": None if base is None else base[1].duration,
         "kinematic_bound_s": result.kinematic_bound,
@@ -205,7 +222,21 @@ def write_outputs(
         "n_evaluations": result.n_evaluations,
         "wall_time_s": result.wall_time,
         "robust_in_constraint": opts.robust is not None,
+        "tilt": None,
     }
+    if opts.tilt is not None:
+        from sloshlab.design.tilt import compensation_point
+
+        ang = result.tilt_angle
+        summary["tilt"] = {
+            "factor": opts.tilt,
+            "smoothing_s": opts.tilt_smoothing,
+            "compensation_point_tray_m": [float(x) for x in compensation_point(tray)],
+            "max_tilt_deg": None
+            if ang is None
+            else float(np.degrees(np.abs(ang).max())),
+            "rigid_body_bound_with_tilt_s": result.rigid_body_bound_tilt,
+        }
     if sweep is not None:
         summary["robustness_sweep"] = {
             "n_variants": len(sweep),
@@ -239,6 +270,17 @@ def _report(s: dict[str, Any]) -> str:
         lines.append(
             f"* rigid-body bound of this path (time-optimal free-form law, joint limits only): {rb:.3f} s (optimum is {100 * (dur / rb - 1):.1f} % above)"
         )
+    tl = s.get("tilt")
+    if tl is not None:
+        rbt = tl["rigid_body_bound_with_tilt_s"]
+        lines.append(
+            f"* tilt compensation: factor {tl['factor']:g}, smoothing {tl['smoothing_s']:g} s, max tilt {tl['max_tilt_deg']:.2f} deg"
+            + (
+                f"; rigid-body bound with this tilt: {rbt:.3f} s (optimum is {100 * (dur / rbt - 1):.1f} % above)"
+                if rbt is not None
+                else ""
+            )
+        )
     refs = s.get("references", {})
     if "compare" in refs:
         c = refs["compare"]
@@ -254,6 +296,16 @@ def _report(s: dict[str, Any]) -> str:
     lines.append(
         f"* joint speed use {k['speed_ratio']:.3f} of v_max/{k['speed_factor']:g}, acceleration use {k['accel_ratio']:.3f}; IK of the written path deviates {k['ik_max_joint_deviation_rad']:.2e} rad"
     )
+    lines.append(
+        "* per joint q1..q6: speed use "
+        + ", ".join(f"{x:.2f}" for x in k["speed_use_per_joint"])
+        + (
+            "; acceleration use "
+            + ", ".join(f"{x:.2f}" for x in k["accel_use_per_joint"])
+            if k["accel_use_per_joint"] is not None
+            else ""
+        )
+    )
     lines += [
         "",
         "| container | eta_lim [mm] | "
@@ -262,7 +314,14 @@ def _report(s: dict[str, Any]) -> str:
     ]
     lines.append("|---|---|" + "---|" * len(s["containers"][0]["peaks_mm_by_model"]))
     for c in s["containers"]:
-        vals = " | ".join(f"{v:.2f}" for v in c["peaks_mm_by_model"].values())
+        vals = " | ".join(
+            f"{v:.2f} ({r:.2f} eta_lim)"
+            for v, r in zip(
+                c["peaks_mm_by_model"].values(),
+                c["eta_over_lim_by_model"].values(),
+                strict=True,
+            )
+        )
         lines.append(f"| {c['name']} | {c['eta_lim_mm']:.1f} | {vals} |")
     if "compare" in refs:
         lines += ["", "Reference motion, predicted peaks [mm]:", ""]

@@ -136,7 +136,7 @@ def sweep_tasks(
         raise ConfigError(msg)
     rng = ranges or RobustRanges()
     opts = result.options
-    mo = _realise(path, [result.candidate], opts, settle=opts.settle)
+    mo = _realise(path, [result.candidate], opts, settle=opts.settle, tray=tray)
     ms = tuple(tray_motions_batch(mo.t, mo.tcp2world, tray)[0])
     per = [rng.variants(c.container, full=True) for c in tray.containers]
     variants = tuple(
