@@ -203,7 +203,7 @@ def tilted_poses(
         dt * dt
     )
     acc = smooth_acceleration(acc, dt, smoothing)
-    ok = (g + acc[..., 2] > 0).all(axis=-1)
+    ok = np.asarray((g + acc[..., 2] > 0).all(axis=-1), dtype=np.bool_)
     acc = np.where(ok[..., None, None], acc, 0.0)
     Rt, angle = tilt_rotations(acc, factor, g=g)
     R = Rt @ R0
