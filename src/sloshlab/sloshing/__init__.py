@@ -52,7 +52,13 @@ from sloshlab.sloshing.motion import (
     motion_from_ee,
     motion_from_ee_csv,
 )
-from sloshlab.sloshing.predict import MODEL_NAMES, SloshResult, predict, predict_batch
+from sloshlab.sloshing.predict import (
+    MODEL_NAMES,
+    PredictOptions,
+    SloshResult,
+    predict,
+    predict_batch,
+)
 
 __all__ = [
     "LAB_FILL_HEIGHT",
@@ -63,6 +69,7 @@ __all__ = [
     "ContainerMotion",
     "DecayFit",
     "ModeParameters",
+    "PredictOptions",
     "SloshResult",
     "bessel_roots",
     "identify_decay",

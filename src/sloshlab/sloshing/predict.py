@@ -38,8 +38,8 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass, field
-from typing import TypeVar
+from dataclasses import dataclass, field, fields, replace
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -68,10 +68,139 @@ _T = TypeVar("_T")
 __all__ = [
     "EXPERIMENTAL_MODEL_NAMES",
     "MODEL_NAMES",
+    "PredictOptions",
     "SloshResult",
     "predict",
     "predict_batch",
 ]
+
+
+@dataclass(frozen=True, slots=True)
+class PredictOptions:
+    """Options of :func:`predict` and :func:`predict_batch`, checked once.
+
+    Both functions take these fields as keyword arguments too (``n_modes=8``), or a
+    whole set as ``options=``; keywords given with ``options`` override its fields.
+
+    Parameters
+    ----------
+    method : str, optional
+        "rk4" (default; "adaptive" for PZY, see :data:`DEFAULT_METHOD`), "adaptive"
+        (solve_ivp RK45), or a solve_ivp method name ("DOP853", "Radau", ...).
+    rtol, atol : float
+        Tolerances of the adaptive solver (1e-8, 1e-12), finite and > 0.
+    height : str, optional
+        Height formula (see the module docstring); default the model's own.
+    extend : float
+        Rest appended after the motion [s], finite and >= 0.
+    centre_height : float
+        Tilt centre above the container bottom [m].
+    pivot : {"geometric", "centred"}
+        Pivot of the tilting pendulums and SMDs.
+    dx : float
+        Offset of the planar pendulum's pivot along x, eq. 2.6 [m].
+    n_modes : int, optional
+        Modes of ``multimode`` (default ``container.n_modes``), >= 1.
+    x0 : array_like, shape (n_states,), optional
+        Initial state (its length is checked against the model's states); kept as a
+        tuple of floats.
+    ignore_errors : bool
+        Return ``success=False`` (NaN after the failure) instead of raising.
+    linear : bool, optional
+        True: the small-amplitude form of the model, False: its nonlinear form.
+
+    Raises
+    ------
+    ConfigError
+        A value outside the ranges above (the name and the value in the message).
+
+    Examples
+    --------
+    >>> from sloshlab.sloshing import PredictOptions
+    >>> PredictOptions(n_modes=8, extend=1.0).n_modes
+    8
+    """
+
+    method: str | None = None
+    rtol: float = 1e-8
+    atol: float = 1e-12
+    height: str | None = None
+    extend: float = 0.0
+    centre_height: float = 0.0
+    pivot: str = "geometric"
+    dx: float = 0.0
+    n_modes: int | None = None
+    x0: ArrayLike | None = None
+    ignore_errors: bool = False
+    linear: bool | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("method", "height"):
+            v = getattr(self, name)
+            if v is not None and (not isinstance(v, str) or not v):
+                msg = f"{name} must be a non-empty string or None, got {v!r}"
+                raise ConfigError(msg)
+        for name in ("rtol", "atol"):
+            v = getattr(self, name)
+            if not _real(v) or not v > 0 or not math.isfinite(v):
+                msg = f"{name} must be a finite tolerance > 0, got {v!r}"
+                raise ConfigError(msg)
+        if not _real(self.extend) or self.extend < 0 or not math.isfinite(self.extend):
+            msg = f"extend must be a finite duration >= 0 [s], got {self.extend}"
+            raise ConfigError(msg)
+        for name in ("centre_height", "dx"):
+            v = getattr(self, name)
+            if not _real(v) or not math.isfinite(v):
+                msg = f"{name} must be a finite length [m], got {v!r}"
+                raise ConfigError(msg)
+        if self.pivot not in ("geometric", "centred"):
+            msg = f"pivot must be 'geometric' or 'centred', got {self.pivot!r}"
+            raise ConfigError(msg)
+        n = self.n_modes
+        if n is not None and (
+            isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1
+        ):
+            msg = f"n_modes must be an integer >= 1, got {n!r}"
+            raise ConfigError(msg)
+        if self.x0 is not None:
+            try:
+                arr = np.asarray(self.x0, dtype=np.float64)
+            except (TypeError, ValueError) as err:
+                msg = f"x0 must be a sequence of numbers, got {self.x0!r}"
+                raise ConfigError(msg) from err
+            if arr.ndim != 1:
+                msg = f"Expected x0 with shape (n_states,), got shape {arr.shape}"
+                raise ConfigError(msg)
+            object.__setattr__(self, "x0", tuple(float(v) for v in arr))
+
+
+def _real(v: object) -> bool:
+    """Whether ``v`` is a real number (not a bool)."""
+    return isinstance(v, int | float | np.integer | np.floating) and not isinstance(
+        v, bool
+    )
+
+
+_OPTION_NAMES = frozenset(f.name for f in fields(PredictOptions))
+
+
+def _options(
+    func: str, options: PredictOptions | None, overrides: dict[str, Any]
+) -> PredictOptions:
+    """Return the options of one call: ``options`` or the defaults, with ``overrides``."""
+    if options is not None and not isinstance(options, PredictOptions):
+        msg = f"options must be a PredictOptions, got {type(options).__name__}"
+        raise ConfigError(msg)
+    for name in overrides:
+        if name not in _OPTION_NAMES:
+            msg = (
+                f"{func}() got an unexpected keyword argument {name!r}; the options "
+                f"are {', '.join(f.name for f in fields(PredictOptions))}"
+            )
+            raise TypeError(msg)
+    if options is None:
+        return PredictOptions(**overrides)
+    return replace(options, **overrides) if overrides else options
 
 
 @dataclass(frozen=True, slots=True)
@@ -129,9 +258,6 @@ def _prepare(motion: ContainerMotion, extend: float) -> ContainerMotion:
             f"got {type(motion).__name__}"
         )
         raise ConfigError(msg)
-    if extend < 0 or not math.isfinite(extend):
-        msg = f"extend must be a finite duration >= 0 [s], got {extend}"
-        raise ConfigError(msg)
     return (
         motion.extended(motion.t[-1] - motion.t[0] + extend) if extend > 0 else motion
     )
@@ -165,18 +291,8 @@ def predict(
     container: Container,
     model: str,
     *,
-    method: str | None = None,
-    rtol: float = 1e-8,
-    atol: float = 1e-12,
-    height: str | None = None,
-    extend: float = 0.0,
-    centre_height: float = 0.0,
-    pivot: str = "geometric",
-    dx: float = 0.0,
-    n_modes: int | None = None,
-    x0: ArrayLike | None = None,
-    ignore_errors: bool = False,
-    linear: bool | None = None,
+    options: PredictOptions | None = None,
+    **overrides: Any,
 ) -> SloshResult:
     """Predict the sloshing height of one motion with one model.
 
@@ -189,29 +305,11 @@ def predict(
         Container and liquid.
     model : str
         One of :data:`MODEL_NAMES`.
-    method : str, optional
-        "rk4" (default; "adaptive" for PZY, see :data:`DEFAULT_METHOD`), "adaptive"
-        (solve_ivp RK45), or a solve_ivp method name ("DOP853", "Radau", ...).
-    rtol, atol : float
-        Tolerances of the adaptive solver (1e-8, 1e-12).
-    height : str, optional
-        Height formula (see the module docstring); default the model's own.
-    extend : float
-        Rest appended after the motion [s].
-    centre_height : float
-        Tilt centre above the container bottom [m].
-    pivot : {"geometric", "centred"}
-        Pivot of the tilting pendulums and SMDs.
-    dx : float
-        Offset of the planar pendulum's pivot along x, eq. 2.6 [m].
-    n_modes : int, optional
-        Modes of ``multimode`` (default ``container.n_modes``).
-    x0 : array_like, optional
-        Initial state, shape (n_states,).
-    ignore_errors : bool
-        Return ``success=False`` (NaN after the failure) instead of raising.
-    linear : bool, optional
-        True: the small-amplitude form of the model, False: its nonlinear form.
+    options : PredictOptions, optional
+        Integrator, height formula, rest, pivot, modes, initial state, errors.
+    **overrides
+        Fields of :class:`PredictOptions` by name (``method="adaptive"``,
+        ``n_modes=8``, ``extend=1.0``, ...); they override those of ``options``.
 
     Returns
     -------
@@ -221,6 +319,8 @@ def predict(
     ------
     ConfigError
         Unknown model or bad option value.
+    TypeError
+        A keyword that is not a field of :class:`PredictOptions`.
     LimitError
         Sampling too coarse for the fixed-step integrator.
     SimulationError
@@ -236,23 +336,8 @@ def predict(
     >>> bool(res.eta.max() > 0)
     True
     """
-    return predict_batch(
-        [motion],
-        [container],
-        model,
-        method=method,
-        rtol=rtol,
-        atol=atol,
-        height=height,
-        extend=extend,
-        centre_height=centre_height,
-        pivot=pivot,
-        dx=dx,
-        n_modes=n_modes,
-        x0=x0,
-        ignore_errors=ignore_errors,
-        linear=linear,
-    )[0]
+    opts = _options("predict", options, overrides)
+    return predict_batch([motion], [container], model, options=opts)[0]
 
 
 #: Tilt below which a motion counts as upright for the tilt warnings [rad] (0.5 deg).
@@ -444,24 +529,15 @@ def predict_batch(
     containers: Container | Sequence[Container],
     model: str,
     *,
-    method: str | None = None,
-    rtol: float = 1e-8,
-    atol: float = 1e-12,
-    height: str | None = None,
-    extend: float = 0.0,
-    centre_height: float = 0.0,
-    pivot: str = "geometric",
-    dx: float = 0.0,
-    n_modes: int | None = None,
-    x0: ArrayLike | None = None,
-    ignore_errors: bool = False,
-    linear: bool | None = None,
+    options: PredictOptions | None = None,
+    **overrides: Any,
 ) -> list[SloshResult]:
     """Predict many motions and/or parameter sets with one model.
 
     ``motions`` and ``containers`` broadcast: one of them may have length 1 (or be a
     single object). Motions on the same time grid are integrated in one compiled,
-    parallel loop. The keyword arguments are those of :func:`predict`.
+    parallel loop. ``options`` and ``**overrides`` are those of :func:`predict`
+    (:class:`PredictOptions`), the same for every member.
 
     Returns
     -------
@@ -470,24 +546,27 @@ def predict_batch(
 
     Raises
     ------
-    ConfigError, LimitError, SimulationError
+    ConfigError, TypeError, LimitError, SimulationError
         As :func:`predict`; also motions and containers that do not broadcast.
     """
+    opts = _options("predict_batch", options, overrides)
     spec = _spec(model)
     ms, cs, B = _broadcast(motions, containers)
-    ms = [_prepare(m, float(extend)) for m in ms]
+    ms = [_prepare(m, float(opts.extend)) for m in ms]
     _warn_tilt(model, spec, ms)
-    method = str(DEFAULT_METHOD.get(model, "rk4") if method is None else method)
-    height = str(spec.height if height is None else height)
+    method = str(
+        DEFAULT_METHOD.get(model, "rk4") if opts.method is None else opts.method
+    )
+    height = str(spec.height if opts.height is None else opts.height)
     params = [
         _params(
             spec,
             c,
-            centre_height=centre_height,
-            n_modes=n_modes,
-            pivot=pivot,
-            linear=linear,
-            dx=dx,
+            centre_height=opts.centre_height,
+            n_modes=opts.n_modes,
+            pivot=opts.pivot,
+            linear=opts.linear,
+            dx=opts.dx,
         )
         for c in cs
     ]
@@ -508,7 +587,7 @@ def predict_batch(
     from sloshlab.sloshing.integrate import MODEL_IDS
 
     mid = MODEL_IDS[spec.rhs]
-    x_start = _x0(x0, n_states, spec.rhs)
+    x_start = _x0(opts.x0, n_states, spec.rhs)
     n_check, limit = _limits(spec, cs[0], params[0][0])
     X_all: NDArray[np.float64] | None = None
     if method == "rk4":
@@ -518,7 +597,17 @@ def predict_batch(
         messages = ["" for _ in range(B)]
     else:
         states, fails, messages = _integrate_adaptive(
-            method, mid, ms, params, inputs, x_start, n_check, limit, B, rtol, atol
+            method,
+            mid,
+            ms,
+            params,
+            inputs,
+            x_start,
+            n_check,
+            limit,
+            B,
+            opts.rtol,
+            opts.atol,
         )
     names = _state_names(spec, n_states)
     oks: list[bool] = []
@@ -534,7 +623,7 @@ def predict_batch(
                 f"range (|displacement| > {DISPLACEMENT_LIMIT} R or |angle| > "
                 f"{ANGLE_LIMIT} rad); the motion is outside the model's validity"
             )
-            if not ignore_errors:
+            if not opts.ignore_errors:
                 raise SimulationError(msg)
             states[b][k:] = np.nan
         oks.append(k < 0)
