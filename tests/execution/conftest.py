@@ -36,6 +36,8 @@ def q_start(robot):
 # --------------------------------------------------------------------------- ROS 1
 import os  # noqa: E402
 import shutil  # noqa: E402
+import signal  # noqa: E402
+import subprocess  # noqa: E402
 import sys  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -87,12 +89,14 @@ def procs(ros_master):
 
 
 @pytest.fixture
-def roslaunch_env(ros_master, tmp_path):
-    """Environment for a real ``roslaunch`` of this repository's catkin package.
+def roslaunch(ros_master, tmp_path):
+    """Start ``roslaunch sloshlab_ros <args>`` of this repository's catkin package.
 
-    The node scripts start with ``#!/usr/bin/env python3``: a ``python3`` wrapper first on
-    ``PATH`` makes that this interpreter (a wrapper, not a symlink: a symlinked venv
-    interpreter loses the venv). ``ROS_PACKAGE_PATH`` finds ``ros/sloshlab_ros``.
+    Returns a function ``launch(*args) -> subprocess.Popen`` (stdout and stderr as one
+    text pipe, a session of its own so that its process group can be signalled); a
+    launch still running at teardown is killed. The node scripts start with
+    ``#!/usr/bin/env python3``: a ``python3`` wrapper first on ``PATH`` makes that this
+    interpreter (a wrapper, not a symlink: a symlinked venv interpreter loses the venv).
     """
     assert shutil.which("roslaunch"), (
         "roslaunch is missing (apt-get install python3-roslaunch)"
@@ -105,13 +109,32 @@ def roslaunch_env(ros_master, tmp_path):
     pkg_path = [str(REPO / "ros")] + [
         p for p in ("/opt/ros/noetic/share", "/usr/share") if Path(p).is_dir()
     ]
-    return dict(
+    env = dict(
         os.environ,
         ROS_PACKAGE_PATH=":".join(pkg_path),
         PYTHONPATH=str(REPO / "src"),
         PATH=f"{bindir}:{os.environ['PATH']}",
         ROS_MASTER_URI=ros_master,
     )
+    started: list[subprocess.Popen[str]] = []
+
+    def launch(*args: str) -> subprocess.Popen[str]:
+        proc = subprocess.Popen(
+            ["roslaunch", "sloshlab_ros", *args],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            start_new_session=True,
+        )
+        started.append(proc)
+        return proc
+
+    yield launch
+    for proc in started:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(10)
 
 
 @pytest.fixture(scope="session")

@@ -42,7 +42,7 @@ def _pids_with(text: str) -> list[int]:
         pytest.param("mujoco", marks=pytest.mark.sim),
     ],
 )
-def test_driver_side_launch_file(roslaunch_env, ros_node, robot, tmp_path, robot_node):
+def test_driver_side_launch_file(roslaunch, ros_node, robot, tmp_path, robot_node):
     tag = f"/rl{os.getpid()}"
     # the nodes' options are ROS parameters: the robot's YAML, edited as a user would
     params = yaml.safe_load(
@@ -52,9 +52,7 @@ def test_driver_side_launch_file(roslaunch_env, ros_node, robot, tmp_path, robot
         params[node].update(overrun="warn", watchdog_ms=1000.0)  # 2 loaded cores
     params_file = tmp_path / "cell.yaml"
     params_file.write_text(yaml.safe_dump(params))
-    cmd = [
-        "roslaunch",
-        "sloshlab_ros",
+    args = [
         "driver_side.launch",
         f"params:={params_file}",
         f"command_topic:={tag}/joint_command",
@@ -63,15 +61,8 @@ def test_driver_side_launch_file(roslaunch_env, ros_node, robot, tmp_path, robot
         f"fjt_action:={tag}/fjt",
     ]
     if robot_node == "mujoco":
-        cmd.append("simulated_robot:=true")
-    proc = subprocess.Popen(
-        cmd,
-        env=roslaunch_env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        start_new_session=True,
-    )
+        args.append("simulated_robot:=true")
+    proc = roslaunch(*args)
     try:
         from sloshlab.execution import ros1
         from sloshlab.execution.ros1_actions import send_fjt_goal

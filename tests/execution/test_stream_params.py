@@ -8,8 +8,6 @@ on a command line), not as ``$(eval ...)`` glue that assembles flags.
 from __future__ import annotations
 
 import os
-import signal
-import subprocess
 
 import pytest
 from _exec_support import REPO
@@ -43,7 +41,7 @@ def test_stream_checks_its_ros_parameters(procs, tmp_path, q_start, smooth_move)
 
 
 def test_play_csv_launch_file_streams_with_parameters(
-    procs, roslaunch_env, tmp_path, q_start, smooth_move
+    procs, roslaunch, tmp_path, q_start, smooth_move
 ):
     launch = (REPO / "ros/sloshlab_ros/launch/play_csv.launch").read_text()
     assert "$(eval" not in launch
@@ -60,30 +58,16 @@ def test_play_csv_launch_file_streams_with_parameters(
     t, q = smooth_move(q_start, [0.1, 0, 0, 0, 0, 0.1], 0.6)
     csv = write_joint_csv(tmp_path / "joints.csv", t, q)
     log = tmp_path / "play.mcap"
-    proc = subprocess.Popen(
-        [
-            "roslaunch",
-            "sloshlab_ros",
-            "play_csv.launch",
-            f"csv:={csv}",
-            f"command_topic:={tag}/joint_command",
-            f"state_topic:={tag}/joint_states",
-            "overrun:=warn",  # a loaded 2-core VM misses 10 ms deadlines ...
-            "watchdog_ms:=1000.0",  # ... and delivers joint states in bursts
-            f"log:={log}",
-        ],
-        env=roslaunch_env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        start_new_session=True,
+    proc = roslaunch(
+        "play_csv.launch",
+        f"csv:={csv}",
+        f"command_topic:={tag}/joint_command",
+        f"state_topic:={tag}/joint_states",
+        "overrun:=warn",  # a loaded 2-core VM misses 10 ms deadlines ...
+        "watchdog_ms:=1000.0",  # ... and delivers joint states in bursts
+        f"log:={log}",
     )
-    try:
-        out, _ = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(10)
+    out, _ = proc.communicate(timeout=120)  # the fixture kills it if this times out
     procs.stop(drv)
     # the player (a required node) ended and roslaunch with it; the ~log parameter reached
     # it: the MCAP log exists and says the stream succeeded
