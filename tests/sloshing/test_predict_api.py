@@ -124,7 +124,7 @@ def test_compiled_input_staging_matches_model_inputs() -> None:
             "tilt_axis": np.array([0.6, 0.8, 0.0]),
         }
     )
-    out = np.empty((m.n_steps, 13))
+    out = np.empty((m.n_steps, m.model_inputs().shape[1]))
     fill_inputs(m, out)
     np.testing.assert_allclose(out, m.model_inputs(), rtol=0, atol=1e-15)
 

@@ -45,7 +45,7 @@ def _outputs(
                 else (U[..., 3] if spec.yaw_mode == 2 else 0.0)
             )
             az = az + thl
-    elif spec.rhs in ("pend_yx_schoen", "pend_yx_tilt"):
+    elif spec.rhs in ("pend_yx_schoen", "pend_yx_tilt", "pend_6d"):
         cy, sy = np.cos(X[..., 0]), np.sin(X[..., 0])
         cx, sx = np.cos(X[..., 1]), np.sin(X[..., 1])
         if height == "tan":

@@ -55,6 +55,7 @@ _SPECS: dict[str, _Spec] = {
     "Ltilt": _Spec("smd_tilt", 4, False, 0, "gamma_l", pivot="geometric"),
     "NLtilt": _Spec("smd_tilt", 4, True, 0, "gamma_nl", pivot="geometric"),
     "Ptilt": _Spec("pend_yx_tilt", 4, True, 0, "tan", pivot="geometric"),
+    "P6D": _Spec("pend_6d", 4, True, 0, "tan", pivot="geometric"),
     "multimode": _Spec("multimode", 0, False, 0, "wall", pivot="geometric"),
     "Lk": _Spec("smd_schoen", 6, False, 1, "gamma_l"),
     "NLk": _Spec("smd_schoen", 6, True, 1, "gamma_nl"),
@@ -96,6 +97,7 @@ _STATE_NAMES = {
         "theta_l_dot",
     ),
     "pend_yx_tilt": ("phi_y", "phi_x", "phi_y_dot", "phi_x_dot"),
+    "pend_6d": ("phi_y", "phi_x", "phi_y_dot", "phi_x_dot"),
     "pend_planar": ("theta", "theta_dot"),
     "pend_zy": ("theta", "phi", "theta_dot", "phi_dot"),
     "nmm": tuple(f"beta_{m}" for m in ("11c", "11s", "01", "21c", "21s"))
@@ -153,6 +155,9 @@ def _params(
                 m.gamma_nl,
             )
         return p, max(m.omega for m in modes)
+    if spec.rhs == "pend_6d" and linear:
+        msg = "model P6D has no linear form (linear=True); use multimode or Ltilt"
+        raise ConfigError(msg)
     m = c.mode(1)
     p = np.zeros(12)
     p[0] = m.omega

@@ -33,11 +33,13 @@ from sloshlab.sloshing.models.pendulum import (
     rhs_pend_yx_tilt,
     rhs_pend_zy,
 )
+from sloshlab.sloshing.models.pendulum_spatial import rhs_pend_6d
 from sloshlab.sloshing.models.smd import rhs_smd_schoen, rhs_smd_tilt
-from sloshlab.sloshing.motion import ContainerMotion
+from sloshlab.sloshing.motion import N_INPUTS, ContainerMotion
 
 __all__ = [
     "MODEL_IDS",
+    "N_INPUTS",
     "fill_inputs",
     "midpoint_inputs",
     "rhs",
@@ -55,7 +57,12 @@ MODEL_IDS = {
     "pend_zy": 5,
     "multimode": 6,
     "nmm": 7,
+    "pend_6d": 8,
 }
+#: Models that read the twist-free frame inputs (columns 13-22 of ``U``); the others
+#: read columns 0-12 only, and the integrator interpolates only those at the half steps
+#: (the ids are repeated as literals in :func:`_rk4_one`).
+FRAME_MODEL_IDS = (MODEL_IDS["multimode"], MODEL_IDS["pend_6d"])
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -82,6 +89,8 @@ def rhs(
         rhs_pend_zy(t, x, u, p, out)
     elif model_id == 6:
         rhs_multimode(t, x, u, p, out)
+    elif model_id == 8:
+        rhs_pend_6d(t, x, u, p, out)
     else:
         rhs_nmm(t, x, u, p, out)
 
@@ -119,7 +128,9 @@ def _rk4_one(
     k4 = np.empty(n)
     xs = np.empty(n)
     n_in = U.shape[1]
-    um = np.empty(n_in)
+    um = np.zeros(n_in)
+    if model_id != 6 and model_id != 8:
+        n_in = min(n_in, 13)
     x = x0.copy()
     for j in range(n):
         out[0, j] = x[j]
@@ -239,6 +250,10 @@ def _fill_inputs(
     tilt_acc: np.ndarray,
     nx: float,
     ny: float,
+    frame: np.ndarray,
+    frame_rate: np.ndarray,
+    frame_acc: np.ndarray,
+    has_frame: bool,
     out: np.ndarray,
 ) -> None:
     for i in range(out.shape[0]):
@@ -253,8 +268,33 @@ def _fill_inputs(
         out[i, 8] = tilt_acc[i]
         out[i, 9] = np.cos(yaw[i])
         out[i, 10] = np.sin(yaw[i])
-        out[i, 11] = np.cos(tilt[i])
-        out[i, 12] = np.sin(tilt[i])
+        cp = np.cos(tilt[i])
+        sp = np.sin(tilt[i])
+        out[i, 11] = cp
+        out[i, 12] = sp
+        if has_frame:
+            for j in range(3):
+                out[i, 13 + j] = (
+                    acc[i, 0] * frame[i, 0, j]
+                    + acc[i, 1] * frame[i, 1, j]
+                    + acc[i, 2] * frame[i, 2, j]
+                )
+                out[i, 16 + j] = frame[i, 2, j]
+            out[i, 19] = frame_rate[i, 0]
+            out[i, 20] = frame_rate[i, 1]
+            out[i, 21] = frame_acc[i, 0]
+            out[i, 22] = frame_acc[i, 1]
+        else:
+            out[i, 13] = out[i, 0] * cp - out[i, 2] * sp
+            out[i, 14] = out[i, 1]
+            out[i, 15] = out[i, 0] * sp + out[i, 2] * cp
+            out[i, 16] = -sp
+            out[i, 17] = 0.0
+            out[i, 18] = cp
+            out[i, 19] = 0.0
+            out[i, 20] = tilt_rate[i]
+            out[i, 21] = 0.0
+            out[i, 22] = tilt_acc[i]
 
 
 def model_sources_key(sources: Iterable[Path]) -> str:
@@ -325,8 +365,19 @@ key_cache_on_sources(
 
 
 def fill_inputs(motion: ContainerMotion, out: NDArray[np.float64]) -> None:
-    """Write ``motion.model_inputs()`` into ``out`` (shape (n_steps, 13)), compiled."""
+    """Write ``motion.model_inputs()`` into ``out`` (shape (n_steps, 23)), compiled."""
+    if out.shape != (motion.n_steps, N_INPUTS):
+        msg = (
+            f"fill_inputs: out has shape {out.shape}; it must be "
+            f"({motion.n_steps}, {N_INPUTS})"
+        )
+        raise ShapeError(msg)
     a = np.ascontiguousarray
+    has = (
+        motion.frame is not None
+        and motion.frame_rate is not None
+        and motion.frame_acc is not None
+    )
     _fill_inputs(
         a(motion.acc),
         a(motion.yaw),
@@ -337,8 +388,16 @@ def fill_inputs(motion: ContainerMotion, out: NDArray[np.float64]) -> None:
         a(motion.tilt_acc),
         float(motion.tilt_axis[0]),
         float(motion.tilt_axis[1]),
+        a(motion.frame) if motion.frame is not None else _NO_FRAME,
+        a(motion.frame_rate) if motion.frame_rate is not None else _NO_RATE,
+        a(motion.frame_acc) if motion.frame_acc is not None else _NO_RATE,
+        has,
         out,
     )
+
+
+_NO_FRAME = np.zeros((0, 3, 3))
+_NO_RATE = np.zeros((0, 2))
 
 
 def rk4_batch(
@@ -360,7 +419,7 @@ def rk4_batch(
         Right-hand side (see :data:`MODEL_IDS`).
     t0, dt : float
         Start time and step [s].
-    U : ndarray, shape (B_u, n_steps, 13)
+    U : ndarray, shape (B_u, n_steps, n_inputs)
         Inputs at the grid points; ``B_u`` is 1 (shared) or the batch size B.
     X0 : ndarray, shape (B, n_states)
         Initial states.
@@ -386,6 +445,12 @@ def rk4_batch(
     X0 = np.ascontiguousarray(X0, dtype=np.float64)
     P = np.ascontiguousarray(P, dtype=np.float64)
     B = X0.shape[0]
+    if U.ndim != 3 or (int(model_id) in FRAME_MODEL_IDS and U.shape[2] < N_INPUTS):
+        msg = (
+            f"rk4_batch: U has shape {U.shape}; model id {model_id} needs "
+            f"(B_u, n_steps, {N_INPUTS}) (ContainerMotion.model_inputs)"
+        )
+        raise ShapeError(msg)
     for name, rows in (("U", U.shape[0]), ("P", P.shape[0])):
         if rows not in (1, B):
             msg = (

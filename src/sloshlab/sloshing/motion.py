@@ -6,7 +6,10 @@ The models need, on a uniform time grid,
   bottom) in world axes, gravity excluded;
 * the yaw of the container about the world vertical, with its rate and acceleration;
 * the tilt angle of the container axis about a horizontal axis ``n`` through O, with
-  its rate and acceleration.
+  its rate and acceleration;
+* for the models that take a general orientation (``multimode``, ``P6D``), the
+  container's orientation in full: a *twist-free* container frame and its angular
+  velocity and acceleration about the frame's two horizontal axes (below).
 
 :func:`motion_from_arrays` takes exact values from a generator; :func:`motion_from_ee`
 differentiates sampled poses with a Savitzky-Golay filter (a local least-squares
@@ -18,6 +21,30 @@ puts it in the robot base frame with the forward kinematics of the start joints.
 Conventions: the world z axis points up. The yaw is the twist about world z of the
 rotation ``R(t) R(0)^T`` (unwrapped). The tilt is ``psi = atan2(a . (n x z), a . z)``
 where ``a`` is the container axis, so that ``a = R_n(psi) z`` for a tilt about ``n``.
+
+Twist-free container frame (``ContainerMotion.frame``)
+------------------------------------------------------
+``Q(t) = [e1, e2, a]``, container-to-world, with ``a`` the container axis and ``e1, e2``
+perpendicular to it, chosen so that the frame never spins about ``a``: its angular
+velocity is ``W = a x a'``, the part of the container's angular velocity perpendicular
+to its axis. The container's own spin about its axis (a yaw of an upright container)
+is left out on purpose. The liquid in an axisymmetric container is not dragged round
+by that spin when it is inviscid (reference ``sloshing_models.md`` §5: "rotation of an
+inviscid liquid about the container's own axis is not excited"), so the modes of the
+general-orientation models are written in this frame. This is the liquid-yaw
+convention ``none`` of the Schoenflies models L2, NL2, PYX (``thl = 0``), not the
+``follow`` of P2 or the viscous ``lag`` of P1, Lk, NLk.
+
+Construction: the swing ``S(a)`` (the smallest rotation taking world z to ``a``)
+applied to the model axes ``x_m, y_m, z``, then turned about ``a`` by
+``chi = int (a_x a_y' - a_y a_x')/(1 + a_z) dt`` (model axes), which cancels the swing
+frame's own spin ``-(z . a x a')/(1 + a_z)`` about ``a``. For an upright motion
+``Q = [x_m, y_m, z]``; for a tilt about the fixed axis ``n = y_m`` it is
+``R_n(psi) [x_m, y_m, z]`` exactly, so the general models reduce to the one-axis forms.
+``frame_rate = (W . e1, W . e2)`` and ``frame_acc = (W' . e1, W' . e2)`` with
+``W' = a x a''`` (``W'`` has no component along ``a``; the frame components of ``W'``
+are the time derivatives of those of ``W`` because ``W`` is the frame's own angular
+velocity).
 """
 
 from __future__ import annotations
@@ -27,6 +54,7 @@ from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
+from numba import njit
 from numpy.typing import NDArray
 
 from sloshlab._validation import check_finite, check_transforms
@@ -35,6 +63,7 @@ from sloshlab.robots.comau import get_robot
 
 __all__ = [
     "LAB_Q0_2024",
+    "N_INPUTS",
     "ContainerMotion",
     "motion_from_arrays",
     "motion_from_ee",
@@ -49,6 +78,11 @@ LAB_Q0_2024 = tuple(float(v) for v in _LAB.start_configurations["matrix2024"])
 LAB_TOOL_OFFSET = float(_LAB.tool_offset[2])
 #: Relative tolerance on the uniformity of the time grid (files carry ~15 digits).
 UNIFORM_TOL = 1e-4
+#: Number of model-input columns (:meth:`ContainerMotion.model_inputs`).
+N_INPUTS = 23
+#: Smallest ``1 + a_z`` of the container axis ``a`` for the twist-free frame (the frame
+#: is undefined for a container upside down).
+_FRAME_MIN = 1e-6
 
 
 @dataclass(frozen=True, slots=True)
@@ -69,6 +103,13 @@ class ContainerMotion:
         Horizontal unit vector of the tilt axis in world axes.
     orientation : ndarray, shape (n_steps, 3, 3) or None
         Container-to-world rotation, when known.
+    frame : ndarray, shape (n_steps, 3, 3) or None
+        Twist-free container frame ``[e1, e2, a]`` (container-to-world, module
+        docstring), when the orientation is known. None: the tilt about
+        ``tilt_axis`` defines it (``R_n(psi) [x_m, y_m, z]``).
+    frame_rate, frame_acc : ndarray, shape (n_steps, 2) or None
+        Angular velocity [rad/s] and acceleration [rad/s^2] of the container about
+        ``e1`` and ``e2`` (given with ``frame``).
     """
 
     t: NDArray[np.float64]
@@ -81,6 +122,9 @@ class ContainerMotion:
     tilt_acc: NDArray[np.float64]
     tilt_axis: NDArray[np.float64]
     orientation: NDArray[np.float64] | None = None
+    frame: NDArray[np.float64] | None = None
+    frame_rate: NDArray[np.float64] | None = None
+    frame_acc: NDArray[np.float64] | None = None
 
     @property
     def dt(self) -> float:
@@ -101,16 +145,19 @@ class ContainerMotion:
     def model_inputs(
         self, out: NDArray[np.float64] | None = None
     ) -> NDArray[np.float64]:
-        """Stack the inputs of the model right-hand sides, shape ``(n_steps, 13)``.
+        """Stack the inputs of the model right-hand sides, shape ``(n_steps, 23)``.
 
-        Columns: ``ax, ay, az`` in the model frame (``y_m`` = tilt axis, ``z`` up,
-        ``x_m = y_m x z``), yaw, yaw rate, yaw acceleration, tilt, tilt rate, tilt
+        Columns 0-12: ``ax, ay, az`` in the model frame (``y_m`` = tilt axis, ``z``
+        up, ``x_m = y_m x z``), yaw, yaw rate, yaw acceleration, tilt, tilt rate, tilt
         acceleration, then ``cos yaw, sin yaw, cos tilt, sin tilt`` (precomputed so the
-        right-hand sides need no trigonometry of the inputs). ``out`` may be a
-        preallocated array of that shape.
+        right-hand sides need no trigonometry of the inputs). Columns 13-22, in the
+        twist-free frame ``[e1, e2, a]``: the acceleration of O (3) [m/s^2], the world
+        up direction ``z`` (3), the angular velocity about ``e1, e2`` (2) [rad/s] and
+        the angular acceleration (2) [rad/s^2]. ``out`` may be a preallocated array of
+        that shape.
         """
         n = self.tilt_axis
-        U = np.empty((self.n_steps, 13)) if out is None else out
+        U = np.empty((self.n_steps, N_INPUTS)) if out is None else out
         U[:, 0] = self.acc @ np.array([n[1], -n[0], 0.0])
         U[:, 1] = self.acc @ n
         U[:, 2] = self.acc[:, 2]
@@ -124,6 +171,23 @@ class ContainerMotion:
         np.sin(self.yaw, out=U[:, 10])
         np.cos(self.tilt, out=U[:, 11])
         np.sin(self.tilt, out=U[:, 12])
+        if self.frame is None or self.frame_rate is None or self.frame_acc is None:
+            cp, sp = U[:, 11], U[:, 12]
+            U[:, 13] = U[:, 0] * cp - U[:, 2] * sp
+            U[:, 14] = U[:, 1]
+            U[:, 15] = U[:, 0] * sp + U[:, 2] * cp
+            U[:, 16] = -sp
+            U[:, 17] = 0.0
+            U[:, 18] = cp
+            U[:, 19] = 0.0
+            U[:, 20] = self.tilt_rate
+            U[:, 21] = 0.0
+            U[:, 22] = self.tilt_acc
+        else:
+            U[:, 13:16] = np.einsum("ni,nij->nj", self.acc, self.frame)
+            U[:, 16:19] = self.frame[:, 2, :]
+            U[:, 19:21] = self.frame_rate
+            U[:, 21:23] = self.frame_acc
         return U
 
     def extended(self, duration: float) -> ContainerMotion:
@@ -154,7 +218,159 @@ class ContainerMotion:
             orientation=None
             if self.orientation is None
             else ext(self.orientation, True),
+            frame=None if self.frame is None else ext(self.frame, True),
+            frame_rate=None if self.frame_rate is None else ext(self.frame_rate, False),
+            frame_acc=None if self.frame_acc is None else ext(self.frame_acc, False),
         )
+
+
+def twist_free_frame(
+    a: NDArray[np.float64],
+    a_rate: NDArray[np.float64],
+    a_acc: NDArray[np.float64],
+    dt: float,
+    tilt_axis: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Twist-free container frame and its angular velocity and acceleration.
+
+    Vectorised over leading dimensions (module docstring for the construction).
+
+    Parameters
+    ----------
+    a, a_rate, a_acc : ndarray, shape (..., n_steps, 3)
+        Container axis (unit) in world axes, its first and second time derivatives
+        [1/s, 1/s^2].
+    dt : float
+        Sample period [s] (for the integral of the swing frame's spin).
+    tilt_axis : ndarray, shape (..., 3)
+        Horizontal unit vector ``y_m`` of the model frame (``x_m = y_m x z``).
+
+    Returns
+    -------
+    frame : ndarray, shape (..., n_steps, 3, 3)
+        ``[e1, e2, a]`` as columns, world axes.
+    frame_rate, frame_acc : ndarray, shape (..., n_steps, 2)
+        Angular velocity [rad/s] and acceleration [rad/s^2] about ``e1, e2``.
+
+    Raises
+    ------
+    ConfigError
+        When the container points down (``1 + a_z < 1e-6``): the frame is undefined.
+    """
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    lead = a.shape[:-2]
+    n = a.shape[-2]
+    ym = np.broadcast_to(np.asarray(tilt_axis, dtype=np.float64), (*lead, 3))
+    flat = (int(np.prod(lead, dtype=np.int64)), n, 3)
+    frame = np.empty((*flat, 3))
+    frame_rate = np.empty((*flat[:2], 2))
+    frame_acc = np.empty((*flat[:2], 2))
+    bad = _twist_free_kernel(
+        a.reshape(flat),
+        np.ascontiguousarray(a_rate, dtype=np.float64).reshape(flat),
+        np.ascontiguousarray(a_acc, dtype=np.float64).reshape(flat),
+        float(dt),
+        np.ascontiguousarray(ym).reshape(flat[0], 3),
+        frame,
+        frame_rate,
+        frame_acc,
+    )
+    if bad >= 0:
+        k = bad % n
+        msg = (
+            f"the container axis points down at sample {k} "
+            f"(a_z = {a.reshape(-1, 3)[bad, 2]:.6f}); "
+            "the twist-free container frame is undefined there"
+        )
+        raise ConfigError(msg)
+    return (
+        frame.reshape(*lead, n, 3, 3),
+        frame_rate.reshape(*lead, n, 2),
+        frame_acc.reshape(*lead, n, 2),
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def _twist_free_kernel(
+    a: np.ndarray,
+    ad: np.ndarray,
+    add: np.ndarray,
+    dt: float,
+    ym: np.ndarray,
+    frame: np.ndarray,
+    rate: np.ndarray,
+    acc: np.ndarray,
+) -> int:
+    """Compiled body of :func:`twist_free_frame` on ``(B, n, 3)`` arrays.
+
+    Returns the flat index ``b * n + k`` of the first sample where the container
+    points down, -1 where none.
+    """
+    n = a.shape[1]
+    for b in range(a.shape[0]):
+        y0 = ym[b, 0]
+        y1 = ym[b, 1]
+        y2 = ym[b, 2]
+        # x_m = y_m x z
+        x0 = y1
+        x1 = -y0
+        x2 = 0.0
+        chi = 0.0
+        prev = 0.0
+        for k in range(n):
+            a0 = a[b, k, 0]
+            a1 = a[b, k, 1]
+            a2 = a[b, k, 2]
+            den = 1.0 + a2
+            if den < _FRAME_MIN:
+                return int(b * n + k)
+            ax = a0 * x0 + a1 * x1 + a2 * x2
+            ay = a0 * y0 + a1 * y1 + a2 * y2
+            dax = ad[b, k, 0] * x0 + ad[b, k, 1] * x1 + ad[b, k, 2] * x2
+            day = ad[b, k, 0] * y0 + ad[b, k, 1] * y1 + ad[b, k, 2] * y2
+            q = 1.0 / den
+            r = (ax * day - ay * dax) * q
+            if k > 0:
+                chi += 0.5 * dt * (r + prev)
+            prev = r
+            # swing frame columns (model coordinates -> world)
+            c11 = 1.0 - q * ax * ax
+            c12 = -q * ax * ay
+            c22 = 1.0 - q * ay * ay
+            sx0 = c11 * x0 + c12 * y0
+            sx1 = c11 * x1 + c12 * y1
+            sx2 = c11 * x2 + c12 * y2 - ax
+            sy0 = c12 * x0 + c22 * y0
+            sy1 = c12 * x1 + c22 * y1
+            sy2 = c12 * x2 + c22 * y2 - ay
+            c = np.cos(chi)
+            s = np.sin(chi)
+            e10 = c * sx0 + s * sy0
+            e11 = c * sx1 + s * sy1
+            e12 = c * sx2 + s * sy2
+            e20 = c * sy0 - s * sx0
+            e21 = c * sy1 - s * sx1
+            e22 = c * sy2 - s * sx2
+            frame[b, k, 0, 0] = e10
+            frame[b, k, 1, 0] = e11
+            frame[b, k, 2, 0] = e12
+            frame[b, k, 0, 1] = e20
+            frame[b, k, 1, 1] = e21
+            frame[b, k, 2, 1] = e22
+            frame[b, k, 0, 2] = a0
+            frame[b, k, 1, 2] = a1
+            frame[b, k, 2, 2] = a2
+            # W = a x a', W' = a x a''
+            for src, dst in ((ad, rate), (add, acc)):
+                v0 = src[b, k, 0]
+                v1 = src[b, k, 1]
+                v2 = src[b, k, 2]
+                w0 = a1 * v2 - a2 * v1
+                w1 = a2 * v0 - a0 * v2
+                w2 = a0 * v1 - a1 * v0
+                dst[b, k, 0] = w0 * e10 + w1 * e11 + w2 * e12
+                dst[b, k, 1] = w0 * e20 + w1 * e21 + w2 * e22
+    return -1
 
 
 def _check_time(t: npt.ArrayLike) -> NDArray[np.float64]:
@@ -309,6 +525,8 @@ def motion_from_ee(
     ------
     ShapeError
         Wrong shapes, NaN, improper rotations, or a non-uniform time grid.
+    ConfigError
+        A container pointing down (its twist-free frame is undefined).
     """
     tt = _check_time(t)
     T = check_transforms(tcp2world, name="tcp2world")
@@ -341,6 +559,8 @@ def motion_from_ee(
     x_m = np.cross(axis, z)
     tilt = np.unwrap(np.arctan2(a @ x_m, a @ z))
     tilt_rate, tilt_acc = _derivatives(tilt, dt, window, polyorder)
+    a_rate, a_acc = _derivatives(a, dt, window, polyorder)
+    frame, frame_rate, frame_acc = twist_free_frame(a, a_rate, a_acc, dt, axis)
     return ContainerMotion(
         t=tt,
         acc=acc,
@@ -352,6 +572,9 @@ def motion_from_ee(
         tilt_acc=tilt_acc,
         tilt_axis=axis,
         orientation=R.copy(),
+        frame=frame,
+        frame_rate=frame_rate,
+        frame_acc=frame_acc,
     )
 
 

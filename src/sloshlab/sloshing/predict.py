@@ -15,7 +15,10 @@ Ltilt          linear tilting SMD                                 gamma_L r
 NLtilt         nonlinear tilting SMD (corrected gyroscopic term)  gamma_NL r
 Ptilt          YX spherical tilting pendulum, pivot at its        PEN-tan
                physical height above the tilt centre
-multimode      N-mode linear potential flow (translation + tilt)  wall maximum
+multimode      N-mode linear potential flow (translation + tilt   wall maximum
+               about any, turning, axis)
+P6D            spherical pendulum, moving pivot, general          PEN-tan
+               orientation (tilt about any axis)
 NMM            5-mode nonlinear multimodal potential flow         wall crest
                (Bateman-Luke; (1,1), (0,1), (2,1) modes; swirl);
                experimental, not in MODEL_NAMES
@@ -344,6 +347,9 @@ def predict(
 TILT_WARN = math.radians(0.5)
 #: Right-hand sides that take no tilt input (the documented limit of P1/P2, L/NL 1/2, ...).
 _TILT_BLIND = ("smd_schoen", "pend_yx_schoen", "pend_zy", "nmm")
+#: Right-hand sides that take the container's orientation in full (a tilt about any,
+#: turning, axis: the twist-free frame of :mod:`sloshlab.sloshing.motion`).
+_TILT_GENERAL = ("multimode", "pend_6d")
 
 
 def _warn_tilt(model: str, spec: _Spec, motions: Sequence[ContainerMotion]) -> None:
@@ -351,21 +357,24 @@ def _warn_tilt(model: str, spec: _Spec, motions: Sequence[ContainerMotion]) -> N
 
     * The Schoenflies models (P1, P2, PYX, PZY, L1, L2, NL1, NL2, Lk, NLk) ignore tilt:
       on a wrist-compensated motion they predict the uncompensated sloshing.
-    * Every tilting model takes the tilt about one fixed horizontal axis
+    * multimode and P6D take the orientation in full (two-axis tilt): no warning.
+    * The other tilting models take the tilt about one fixed horizontal axis
       (``motion.tilt_axis``, the axis at the largest tilt). A motion whose tilt axis
       turns (tilt compensation of a 2-D path) also tilts about the perpendicular axis;
       that part is dropped, so the tilting models disagree: the 2-D ones (Ltilt,
-      NLtilt, Ptilt, multimode) keep the out-of-plane acceleration without its
-      compensating tilt, the planar ones (PL, PNL, Ptilt_planar) drop both (issue 11
-      item 6, docs/notes/issue-11.md).
+      NLtilt, Ptilt) keep the out-of-plane acceleration without its compensating tilt,
+      the planar ones (PL, PNL, Ptilt_planar) drop both (issue 11 item 6,
+      docs/notes/issue-11.md).
     """
+    if spec.rhs in _TILT_GENERAL:
+        return
     tilt = max(float(np.max(np.abs(m.tilt))) for m in motions)
     if spec.rhs in _TILT_BLIND:
         if tilt > TILT_WARN:
             msg = (
                 f"model {model} ignores the container tilt (its documented limit), but "
-                f"the motion tilts by up to {math.degrees(tilt):.1f} deg; use Ltilt, "
-                "NLtilt, Ptilt or multimode for a tilting motion"
+                f"the motion tilts by up to {math.degrees(tilt):.1f} deg; use multimode "
+                "or P6D (any tilt), or Ltilt, NLtilt, Ptilt (a fixed tilt axis)"
             )
             warnings.warn(msg, UserWarning, stacklevel=4)
         return
@@ -378,8 +387,9 @@ def _warn_tilt(model: str, spec: _Spec, motions: Sequence[ContainerMotion]) -> N
         msg = (
             f"model {model}: the motion also tilts by up to {math.degrees(off):.1f} deg "
             "about the horizontal axis perpendicular to its tilt axis (a turning tilt "
-            "axis, e.g. a compensated 2-D path); the tilting models take one fixed axis "
-            "and drop that part, so their predictions are not reliable here"
+            "axis, e.g. a compensated 2-D path); this model takes one fixed axis "
+            "and drops that part, so its prediction is not reliable here: use "
+            "multimode or P6D"
         )
         warnings.warn(msg, UserWarning, stacklevel=4)
 
@@ -576,9 +586,9 @@ def predict_batch(
         raise ConfigError(msg)
     U_all: NDArray[np.float64] | None = None
     if _on_one_grid(ms):
-        from sloshlab.sloshing.integrate import fill_inputs
+        from sloshlab.sloshing.integrate import N_INPUTS, fill_inputs
 
-        U_all = np.empty((len(ms), ms[0].n_steps, 13))
+        U_all = np.empty((len(ms), ms[0].n_steps, N_INPUTS))
         for i, m in enumerate(ms):
             fill_inputs(m, U_all[i])
         inputs = list(U_all)

@@ -405,8 +405,8 @@ def tray_motions_batch(
     """:func:`tray_motions` for many tray motions on one time grid, vectorised.
 
     It computes what :func:`sloshlab.sloshing.motion_from_ee` computes for each
-    container (the same Savitzky-Golay differentiation, yaw and tilt definitions), in
-    a few array calls instead of one per container and motion.
+    container (the same Savitzky-Golay differentiation, yaw, tilt and twist-free frame
+    definitions), in a few array calls instead of one per container and motion.
 
     Parameters
     ----------
@@ -427,7 +427,7 @@ def tray_motions_batch(
     from scipy.signal import savgol_filter
     from scipy.spatial.transform import Rotation
 
-    from sloshlab.sloshing.motion import _check_time
+    from sloshlab.sloshing.motion import _check_time, twist_free_frame
 
     tt = _check_time(t)
     T = np.asarray(tcp2world, dtype=np.float64)
@@ -463,7 +463,6 @@ def tray_motions_batch(
     rel = R @ np.swapaxes(R[:, :1], -1, -2)
     quat = Rotation.from_matrix(rel.reshape(-1, 3, 3)).as_quat().reshape(B, n, 4)
     yaw = np.unwrap(2.0 * np.arctan2(quat[..., 2], quat[..., 3]), axis=1)
-    yaw_rate, yaw_acc = d1d2(yaw)
     a = R[..., :, 2]  # (B, n, 3)
     z = np.array([0.0, 0.0, 1.0])
     cross = np.cross(z, a)
@@ -481,7 +480,12 @@ def tray_motions_batch(
         axes[b] = ax / np.linalg.norm(ax)
     x_m = np.cross(axes, z)
     tilt = np.unwrap(np.arctan2(np.einsum("bni,bi->bn", a, x_m), a[..., 2]), axis=1)
-    tilt_rate, tilt_acc = d1d2(tilt)
+    # one filter call for yaw, tilt and the axis (the same per-series result as three)
+    d1, d2 = d1d2(np.concatenate([yaw[..., None], tilt[..., None], a], axis=-1))
+    yaw_rate, yaw_acc = d1[..., 0], d2[..., 0]
+    tilt_rate, tilt_acc = d1[..., 1], d2[..., 1]
+    a_rate, a_acc = d1[..., 2:], d2[..., 2:]
+    frame, frame_rate, frame_acc = twist_free_frame(a, a_rate, a_acc, dt, axes)
     out: list[list[ContainerMotion]] = []
     for b in range(B):
         out.append(
@@ -497,6 +501,9 @@ def tray_motions_batch(
                     tilt_acc=tilt_acc[b],
                     tilt_axis=axes[b],
                     orientation=R[b],
+                    frame=frame[b],
+                    frame_rate=frame_rate[b],
+                    frame_acc=frame_acc[b],
                 )
                 for c in range(len(offs))
             ]
