@@ -147,6 +147,17 @@ def find_pairs(
     return pairs
 
 
+def _matching_pairs(dataset: str | Path, patterns: Sequence[str]) -> list[MotionPair]:
+    """Return :func:`find_pairs`, refusing an empty result (DataFileError, named)."""
+    pairs = find_pairs(dataset, patterns=patterns)
+    if not pairs:
+        msg = f"{dataset}: no measured series with a matching ee/<name>.csv motion"
+        if patterns:
+            msg += f" for patterns {list(patterns)}"
+        raise DataFileError(msg)
+    return pairs
+
+
 def motion_span_from_ee_csv(path: str | Path) -> tuple[float, float]:
     """Start and end of the motion in an EE CSV [s]: the rest rows around it.
 
@@ -260,12 +271,7 @@ def validate(
     if unknown:
         msg = f"unknown model(s) {unknown}; known: {', '.join(sloshing.MODEL_NAMES)}"
         raise ConfigError(msg)
-    pairs = find_pairs(dataset, patterns=patterns)
-    if not pairs:
-        msg = f"{dataset}: no measured series with a matching ee/<name>.csv motion"
-        if patterns:
-            msg += f" for patterns {list(patterns)}"
-        raise DataFileError(msg)
+    pairs = _matching_pairs(dataset, patterns)
     if container is None:
         container = sloshing.Container(radius=radius, fill_height=fill_height)
     popts = dict(predict_options or {})
@@ -434,12 +440,7 @@ def prepare_pairs(
     """
     import sloshlab.sloshing as sloshing
 
-    pairs = find_pairs(dataset, patterns=patterns)
-    if not pairs:
-        msg = f"{dataset}: no measured series with a matching ee/<name>.csv motion"
-        if patterns:
-            msg += f" for patterns {list(patterns)}"
-        raise DataFileError(msg)
+    pairs = _matching_pairs(dataset, patterns)
     out = []
     for pair in pairs:
         measured = read_series_csv(pair.measured, fps=fps, name="measured")
