@@ -16,6 +16,21 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[2]
 
 
+def topic_args(ns: str, *, alarms: bool = False) -> list[str]:
+    """Topic flags of ``driver`` / ``stream`` / the servers under the namespace ``ns``.
+
+    ``--command-topic <ns>/joint_command --state-topic <ns>/joint_states``, and with
+    ``alarms`` also ``--alarm-topic <ns>/alarms``.
+    """
+    args = [
+        "--command-topic",
+        f"{ns}/joint_command",
+        "--state-topic",
+        f"{ns}/joint_states",
+    ]
+    return args + ["--alarm-topic", f"{ns}/alarms"] if alarms else args
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

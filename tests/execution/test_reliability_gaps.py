@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from _exec_support import Procs
+from _exec_support import Procs, topic_args
 from numpy.typing import NDArray
 
 from sloshlab.robots.model import RobotModel
@@ -41,17 +41,6 @@ pytestmark = pytest.mark.ros
 
 def _dds_env(procs: Procs, salt: int) -> dict[str, str]:
     return dict(procs.env, ROS_DOMAIN_ID=str((os.getpid() + salt) % 100 + 120))
-
-
-def _topics(ns: str) -> list[str]:
-    return [
-        "--command-topic",
-        f"{ns}/joint_command",
-        "--state-topic",
-        f"{ns}/joint_states",
-        "--alarm-topic",
-        f"{ns}/alarms",
-    ]
 
 
 # ------------------------------------------------------------- --goal-tolerance / time
@@ -70,10 +59,10 @@ def test_stream_goal_tolerance_and_goal_time_flags(
     # here, so both are long)
     procs.start(
         "driver", "--stop-after", "90", "--inject-lag", "0.4", "--deadline-ms", "1000",
-        *_topics(ns),
+        *topic_args(ns, alarms=True),
     )  # fmt: skip
     common = ["--overrun", "warn", "--watchdog-ms", "1000", "--timeout", "30"]
-    common += _topics(ns)
+    common += topic_args(ns, alarms=True)
 
     rc, out = procs.run("stream", str(fwd), "--goal-time", "0.1", *common)
     assert rc == 3, out
@@ -140,10 +129,17 @@ def test_stream_fails_naming_the_driver_alarm(
     env = _dds_env(procs, 7) if backend == "dds" else procs.env
     be = ["--backend", backend]
     procs.start(
-        "driver", *be, "--stop-after", "60", "--deadline-ms", "1", *_topics(ns), env=env
+        "driver",
+        *be,
+        "--stop-after",
+        "60",
+        "--deadline-ms",
+        "1",
+        *topic_args(ns, alarms=True),
+        env=env,
     )
     rc, out = procs.run(
-        "stream", str(path), *be, "--overrun", "warn", "--watchdog-ms", "1000", "--timeout", "30", *_topics(ns),
+        "stream", str(path), *be, "--overrun", "warn", "--watchdog-ms", "1000", "--timeout", "30", *topic_args(ns, alarms=True),
         env=env,
     )  # fmt: skip
     assert rc == 3, out
@@ -192,7 +188,7 @@ def test_ros1_server_runs_one_goal_at_a_time(
     ns = "/gaps_one"
     # (deadline 1 s: a loaded machine may stall the stream; not what is tested here)
     drv = procs.start(
-        "driver", "--stop-after", "90", "--deadline-ms", "1000", *_topics(ns)[:4]
+        "driver", "--stop-after", "90", "--deadline-ms", "1000", *topic_args(ns)
     )
     commands: list[float] = []
     tap = ros1.JointStateSubscriber(

@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 import pytest
-from _exec_support import assert_on_path
+from _exec_support import assert_on_path, topic_args
 
 from sloshlab.trajectory.io import write_joint_csv
 
@@ -115,10 +115,7 @@ def test_stream_in_degrees(procs, joint_csv):
         "--degrees",
         "--duration",
         "30",
-        "--command-topic",
-        "/deg/joint_command",
-        "--state-topic",
-        "/deg/joint_states",
+        *topic_args("/deg"),
     )
     rc, out = procs.run(
         "stream",
@@ -128,10 +125,7 @@ def test_stream_in_degrees(procs, joint_csv):
         "warn",
         "--timeout",
         "20",
-        "--command-topic",
-        "/deg/joint_command",
-        "--state-topic",
-        "/deg/joint_states",
+        *topic_args("/deg"),
     )
     assert rc == 0, out
 
@@ -150,20 +144,14 @@ def test_refuses_file_not_starting_at_current_state(
         "driver",
         "--duration",
         "30",
-        "--command-topic",
-        "/refuse/joint_command",
-        "--state-topic",
-        "/refuse/joint_states",
+        *topic_args("/refuse"),
     )
     rc, out = procs.run(
         "stream",
         str(path),
         "--timeout",
         "20",
-        "--command-topic",
-        "/refuse/joint_command",
-        "--state-topic",
-        "/refuse/joint_states",
+        *topic_args("/refuse"),
     )
     assert rc == 1
     assert (
@@ -191,12 +179,7 @@ def test_driver_alarms_and_brakes(procs, ros_node, robot, q_start):
         "driver",
         "--duration",
         "30",
-        "--command-topic",
-        "/alarm_test/joint_command",
-        "--state-topic",
-        "/alarm_test/joint_states",
-        "--alarm-topic",
-        "/alarm_test/alarms",
+        *topic_args("/alarm_test", alarms=True),
     )
     pub = ros1.JointStatePublisher("/alarm_test/joint_command", robot.joint_names)
     states.wait_for_state(20)
@@ -225,10 +208,7 @@ def test_stalled_feedback_aborts_stream(procs, tmp_path, q_start, smooth_move):
         "driver",
         "--duration",
         "60",
-        "--command-topic",
-        "/stall/joint_command",
-        "--state-topic",
-        "/stall/joint_states",
+        *topic_args("/stall"),
     )
     st = procs.start(
         "stream",
@@ -237,10 +217,7 @@ def test_stalled_feedback_aborts_stream(procs, tmp_path, q_start, smooth_move):
         "warn",
         "--timeout",
         "20",
-        "--command-topic",
-        "/stall/joint_command",
-        "--state-topic",
-        "/stall/joint_states",
+        *topic_args("/stall"),
     )
     # wait until streaming runs, then kill the driver: its joint states stop
     time.sleep(0.5)
@@ -305,12 +282,7 @@ def test_lost_master_aborts_stream(
 def test_log_costs_the_stream_no_deadline(procs, joint_csv, tmp_path):
     """``stream --log`` used to abort at cycle 1 (opening the log cost the first deadline)."""
     path, _, _ = joint_csv
-    topics = [
-        "--command-topic",
-        "/logcost/joint_command",
-        "--state-topic",
-        "/logcost/joint_states",
-    ]
+    topics = topic_args("/logcost")
     drv = procs.start(
         "driver", "--stop-after", "60", "--alarm-topic", "/logcost/alarms", *topics
     )

@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 import pytest
-from _exec_support import REPO, Procs
+from _exec_support import REPO, Procs, topic_args
 
 pytestmark = pytest.mark.ros
 
@@ -22,12 +22,7 @@ def servers(ros_master, ros_node):
         ROS_HOSTNAME="127.0.0.1",
     )
     pr = Procs(env)
-    topics = [
-        "--command-topic",
-        "/act/joint_command",
-        "--state-topic",
-        "/act/joint_states",
-    ]
+    topics = topic_args("/act")
     pr.start("driver", "--duration", "120", *topics)
     fjt = pr.start(
         "action",

@@ -16,6 +16,7 @@ import time
 
 import numpy as np
 import pytest
+from _exec_support import topic_args
 
 from sloshlab.trajectory.io import write_joint_csv
 
@@ -49,12 +50,7 @@ def test_driver_stops_on_each_signal(procs, sig):
     ns = f"/stop_drv_{sig.name.lower()}"
     p = procs.start(
         "driver",
-        "--command-topic",
-        f"{ns}/joint_command",
-        "--state-topic",
-        f"{ns}/joint_states",
-        "--alarm-topic",
-        f"{ns}/alarms",
+        *topic_args(ns, alarms=True),
     )
     from sloshlab.execution import ros1
 
@@ -81,12 +77,7 @@ def test_stream_stops_along_the_path_and_reports(
     from sloshlab.execution.log import read_log
 
     ns = f"/stop_st_{sig.name.lower()}"
-    topics = [
-        "--command-topic",
-        f"{ns}/joint_command",
-        "--state-topic",
-        f"{ns}/joint_states",
-    ]
+    topics = topic_args(ns)
     t, q = smooth_move(q_start, [0.4, 0, 0, 0, 0, 0.4], 4.0)
     path = write_joint_csv(tmp_path / "long.csv", t, q)
     procs.start(
@@ -158,10 +149,7 @@ def test_action_server_stops_on_sighup(procs):
         "fjt-server",
         "--ns",
         "/stop_srv/fjt",
-        "--command-topic",
-        "/stop_srv/joint_command",
-        "--state-topic",
-        "/stop_srv/joint_states",
+        *topic_args("/stop_srv"),
     )
     _wait_line(p, "ready")
     out, took = _stop_and_time(p, signal.SIGHUP)
@@ -185,12 +173,7 @@ def test_fjt_goal_aborts_on_driver_fault(
     from sloshlab.execution.ros1_actions import send_fjt_goal
 
     ns = "/fault_" + fault[0].split("-")[-2]
-    topics = [
-        "--command-topic",
-        f"{ns}/joint_command",
-        "--state-topic",
-        f"{ns}/joint_states",
-    ]
+    topics = topic_args(ns)
     procs.start(
         "driver", "--stop-after", "60", "--alarm-topic", f"{ns}/alarms", *fault, *topics
     )

@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 
 import pytest
-from _exec_support import REPO
+from _exec_support import REPO, topic_args
 
 from sloshlab.trajectory.io import write_joint_csv
 
@@ -50,10 +50,7 @@ def test_play_csv_launch_file_streams_with_parameters(
         "driver",
         "--duration",
         "60",
-        "--command-topic",
-        f"{tag}/joint_command",
-        "--state-topic",
-        f"{tag}/joint_states",
+        *topic_args(tag),
     )
     t, q = smooth_move(q_start, [0.1, 0, 0, 0, 0, 0.1], 0.6)
     csv = write_joint_csv(tmp_path / "joints.csv", t, q)
