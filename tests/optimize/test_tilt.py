@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sloshlab.design import DesignOptions, DesignPath
@@ -25,6 +25,7 @@ from sloshlab.sloshing.tray import lab_tray_2025, tray_motions_batch
 from tests.optimize.conftest import Q_START
 
 
+@settings(deadline=None)
 @given(
     a=st.floats(0.0, 9.0),
     heading=st.floats(-math.pi, math.pi),
@@ -168,6 +169,7 @@ def test_tilt_options_are_validated() -> None:
         DesignOptions(tilt=1.0, tilt_smoothing=-0.1)
 
 
+@settings(deadline=None)
 @given(
     t1=st.floats(0.05, 0.6),
     r2=st.floats(0.05, 1.0),

@@ -146,10 +146,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     p.add_argument(
         "--tilt",
         default="off",
-        metavar="off|full|FACTOR",
+        metavar="off|full|free|FACTOR",
         help="tilt compensation: the tray axis leans toward a - g of the containers' "
         "pendulum-mass centroid (the rotation centre), yaw kept; FACTOR in [0, 1] is "
-        "the fraction of the full tilt angle (full = 1; default off)",
+        "the fraction of the full tilt angle (full = 1; free: a variable of the "
+        "optimisation started at 0.5, with --shape spline; default off)",
     )
     p.add_argument(
         "--tilt-smoothing-s",
@@ -187,11 +188,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     p.add_argument(
         "--shape",
         default="optimise",
-        choices=["optimise", "trapezoidal", "fixed", "freeform", "ocp"],
+        choices=["optimise", "trapezoidal", "fixed", "freeform", "ocp", "spline"],
         help="FIR law shape: searched ratios, the thesis' T/2,T/4,T/4, --ratios, or "
         "freeform (searched ratios refined with 6 free speed bins; about 3x the cost); "
         "ocp: optimal control of s_dot^2 on --ocp-knots knots (COBYLA), with the "
-        "rigid-body bound of the path",
+        "rigid-body bound of the path; spline: a smooth (quintic B-spline) law, "
+        "COBYLA on its coefficients, for --tilt",
     )
     p.add_argument(
         "--ocp-knots", type=int, default=20, help="--shape ocp: path segments (20)"
@@ -308,7 +310,8 @@ def _run(args: argparse.Namespace) -> int:
             ),
             tool_offset=(float(xyz[0]), float(xyz[1]), float(xyz[2])),
         )
-    tilt = _tilt_factor(args.tilt)
+    tilt_free = args.tilt.strip().lower() == "free"
+    tilt = 0.5 if tilt_free else _tilt_factor(args.tilt)
     model = args.model or ("NL2" if tilt is None else "multimode")
     default_checks = ["multimode"] if tilt is None else ["none"]
     checks = args.check_model if args.check_model is not None else default_checks
@@ -335,6 +338,7 @@ def _run(args: argparse.Namespace) -> int:
         tilt=tilt,
         tilt_smoothing=args.tilt_smoothing_s,
         law_smoothing=args.law_smoothing_s,
+        tilt_free=tilt_free,
     )
     if (args.path is None) == (args.family is None):
         msg = "give the path file or --family NAME KEY=VALUE ..., one of the two"

@@ -37,7 +37,7 @@ import logging
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -62,6 +62,23 @@ if TYPE_CHECKING:
 __all__ = ["KnotLaw", "knot_law_from_profile", "ocp_optimize", "rigid_body_bound"]
 
 log = logging.getLogger(__name__)
+
+
+class _Scalable(Protocol):
+    """A law that can be sampled and scaled in time (a knot or a spline law)."""
+
+    @property
+    def total(self) -> float: ...
+
+    def scaled(self, lam: float) -> _Scalable: ...
+
+    def profile(
+        self, dt: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]: ...
+
+
+_L = TypeVar("_L", bound=_Scalable)
+
 
 #: Lower bound of the interior ``b`` relative to the rigid-body optimum (keeps every
 #: segment time finite).
@@ -220,14 +237,14 @@ def _accel_limits(path: DesignPath, opts: DesignOptions) -> NDArray[np.float64] 
     return np.asarray(robot.acceleration_limits * opts.accel_factor, dtype=np.float64)
 
 
-def _kin_fix(path: DesignPath, law: KnotLaw, opts: DesignOptions) -> KnotLaw:
+def _kin_fix(path: DesignPath, law: _L, opts: DesignOptions) -> _L:
     """Scale ``b`` so that the sampled motion respects the joint limits exactly."""
     _q, qd, qdd = path.joints(*law.profile(opts.dt))
     vr = float((np.abs(qd) / (path.robot.velocity_limits / opts.speed_factor)).max())
     acc = _accel_limits(path, opts)
     ar = 0.0 if acc is None else float((np.abs(qdd) / acc).max())
     worst = max(vr**2, ar)
-    return law.scaled(0.9995 / worst) if worst > 0.9995 else law
+    return law.scaled(0.9995 / worst) if worst > 0.9995 else law  # type: ignore[return-value]
 
 
 def rigid_body_bound(
@@ -321,11 +338,11 @@ def _log_margins(
 
 def shortest_scaling(
     path: DesignPath,
-    evaluate: Evaluate,
+    evaluate: Callable[[Sequence[_L]], list[Evaluation]],
     opts: DesignOptions,
-    law: KnotLaw,
+    law: _L,
     counter: _Counter,
-) -> tuple[KnotLaw, Evaluation]:
+) -> tuple[_L, Evaluation]:
     """Shortest feasible ``lambda``-scaling of a law shape (grid scan + brentq).
 
     ``evaluate`` evaluates laws on the problem (``evaluate_candidates`` with the path,
@@ -345,8 +362,8 @@ def shortest_scaling(
     law = _kin_fix(path, law, opts)
     t0 = law.total
 
-    def at(total: float) -> KnotLaw:
-        return law.scaled((t0 / total) ** 2)
+    def at(total: float) -> _L:
+        return law.scaled((t0 / total) ** 2)  # type: ignore[return-value]
 
     step = opts.grid_step
     dt = opts.dt

@@ -41,6 +41,7 @@ import numpy.typing as npt
 from numpy.typing import NDArray
 
 from sloshlab.design.ocp import KnotLaw
+from sloshlab.design.spline import SplineLaw
 from sloshlab.errors import ConfigError, LimitError
 from sloshlab.robots.model import RobotModel
 from sloshlab.sloshing.container import Container
@@ -66,6 +67,9 @@ __all__ = [
 
 #: Progress increments below this (normalised) are repeated samples and dropped.
 _S_EPS = 1e-12
+
+#: Law shapes of :class:`DesignOptions`.
+SHAPES = ("optimise", "trapezoidal", "fixed", "freeform", "ocp", "spline")
 
 
 @dataclass(frozen=True, slots=True)
@@ -254,6 +258,10 @@ class Candidate:
         return float((self.profile(dt)[0].shape[0] - 1) * dt)
 
 
+#: A time law of any shape.
+Law = Candidate | KnotLaw | SplineLaw
+
+
 @dataclass(frozen=True, slots=True)
 class RobustRanges:
     """Declared ranges of the liquid parameters for the robustness sweep.
@@ -322,7 +330,11 @@ class DesignOptions:
         piecewise-constant speed over ``freeform_bins`` equal parts of the first stage
         (:attr:`Candidate.steps`), refined with Nelder-Mead from the ratio optimum;
         ``"ocp"``: the minimum-time free-form law of :mod:`sloshlab.design.ocp`
-        (``s_dot^2`` on ``ocp_knots`` segments, ``ocp_solver``).
+        (``s_dot^2`` on ``ocp_knots`` segments, ``ocp_solver``); ``"spline"``: the
+        smooth free-form law of :mod:`sloshlab.design.spline` (a quintic B-spline
+        of time with ``spline_weights`` free coefficients, COBYLA with the
+        ``ocp_iterations``, ``ocp_trust_radius`` and ``ocp_restarts`` budget), for
+        tilted motions.
     ratios : tuple of 2 float
         ``(r2, r3)`` for ``shape="fixed"``; stage durations ``T1, r2 T1, r3 T1``.
     ratio_bounds : tuple of 2 float
@@ -361,6 +373,8 @@ class DesignOptions:
     ocp_warm_fir : bool
         Also warm-start the optimal control from the FIR ratio optimum (its
         differential evolution first); the shorter of the two is returned.
+    spline_weights : int
+        ``shape="spline"``: number of free coefficient weights of the law.
     tilt : float or None
         Tilt compensation (:mod:`sloshlab.design.tilt`): the tray axis leans toward
         ``a - g`` of the compensation point (the containers' mode-1 pendulum-mass
@@ -369,6 +383,9 @@ class DesignOptions:
         no tilt. The tilted poses are solved by IK per sample (the branch nearest
         the untilted joints, continuity checked), and the joint limits and the
         models see the tilted motion.
+    tilt_free : bool
+        ``shape="spline"`` with ``tilt``: the compensation factor is one more
+        variable of the optimisation, in [0, 1], started from ``tilt``.
     tilt_smoothing : float
         Width of each of the two centred moving averages applied to the
         compensation acceleration [s] (C1 acceleration, continuous orientation and
@@ -413,6 +430,8 @@ class DesignOptions:
     tilt: float | None = None
     tilt_smoothing: float = 0.05
     law_smoothing: float = 0.0
+    tilt_free: bool = False
+    spline_weights: int = 10
 
     def __post_init__(self) -> None:
         for m in (self.model, *self.check_models):
@@ -437,11 +456,11 @@ class DesignOptions:
         if not (math.isfinite(self.accel_factor) and self.accel_factor > 0):
             msg = f"accel_factor must be > 0, got {self.accel_factor!r}"
             raise ConfigError(msg)
-        if self.shape not in ("optimise", "trapezoidal", "fixed", "freeform", "ocp"):
-            msg = (
-                "shape must be 'optimise', 'trapezoidal', 'fixed', 'freeform' or "
-                f"'ocp', got {self.shape!r}"
-            )
+        if self.shape not in SHAPES:
+            msg = f"shape must be one of {', '.join(SHAPES)}, got {self.shape!r}"
+            raise ConfigError(msg)
+        if self.spline_weights < 2:
+            msg = f"spline_weights must be >= 2, got {self.spline_weights!r}"
             raise ConfigError(msg)
         lo, hi = self.ratio_bounds
         if not (0 < lo < hi):
@@ -478,6 +497,9 @@ class DesignOptions:
             raise ConfigError(msg)
         if not (math.isfinite(self.tilt_smoothing) and self.tilt_smoothing >= 0):
             msg = f"tilt_smoothing must be >= 0 s, got {self.tilt_smoothing!r}"
+            raise ConfigError(msg)
+        if self.tilt_free and (self.tilt is None or self.shape != "spline"):
+            msg = "tilt_free needs a tilt (its start factor) and shape='spline'"
             raise ConfigError(msg)
         if not (math.isfinite(self.law_smoothing) and self.law_smoothing >= 0):
             msg = f"law_smoothing must be >= 0 s, got {self.law_smoothing!r}"
@@ -586,7 +608,7 @@ def _smoothed_law(
 
 
 def _padded(
-    cands: Sequence[Candidate | KnotLaw],
+    cands: Sequence[Law],
     dt: float,
     settle: float,
     *,
@@ -626,7 +648,7 @@ class _Realised:
 
 def _realise(
     path: DesignPath,
-    cands: Sequence[Candidate | KnotLaw],
+    cands: Sequence[Law],
     opts: DesignOptions,
     *,
     settle: float,
@@ -658,8 +680,15 @@ def _realise(
     if tray is None:
         msg = "tilt compensation needs the tray (its compensation point)"
         raise ConfigError(msg)
+    factors = np.array(
+        [
+            [k if (k := getattr(c, "tilt_factor", None)) is not None else opts.tilt]
+            for c in cands
+        ],
+        dtype=np.float64,
+    )
     Tt, angle, up_ok = tilted_poses(
-        T, dt, compensation_point(tray), opts.tilt, opts.tilt_smoothing
+        T, dt, compensation_point(tray), factors, opts.tilt_smoothing
     )
     qt, oks = tilted_joints(path.robot, path.flange2tcp, Tt, q, dt)
     oks = oks & up_ok
@@ -675,7 +704,7 @@ def _realise(
 def evaluate_candidates(
     path: DesignPath,
     tray: Tray,
-    cands: Sequence[Candidate | KnotLaw],
+    cands: Sequence[Law],
     opts: DesignOptions,
     *,
     sloshing: bool = True,
@@ -936,7 +965,7 @@ class DesignResult:
         Tilt of the tray from the untilted pose [rad], with ``options.tilt``.
     """
 
-    candidate: Candidate | KnotLaw
+    candidate: Law
     evaluation: Evaluation
     t: NDArray[np.float64]
     q: NDArray[np.float64]
@@ -1002,7 +1031,7 @@ def optimize_motion(
     t0 = time.perf_counter()
     counter = _Counter()
     filt = _filter_of(tray, opts)
-    best: tuple[Candidate | KnotLaw, Evaluation]
+    best: tuple[Law, Evaluation]
     rigid: float | None = None
     rigid_tilt: float | None = None
     thesis: tuple[Candidate, Evaluation] | None = None
@@ -1026,7 +1055,7 @@ def optimize_motion(
         s, sd, _ = thesis[0].profile(opts.dt)
         knots = np.asarray(bound_law.knots)
         warm = [bound_law, knot_law_from_profile(s, sd, knots)]
-        fir: tuple[Candidate | KnotLaw, Evaluation] | None = None
+        fir: tuple[Law, Evaluation] | None = None
         if opts.ocp_warm_fir:
             # and the FIR ratio optimum (differential evolution)
             r = optimize_motion(
@@ -1043,6 +1072,35 @@ def optimize_motion(
         best = ocp_optimize(path, tray, evaluate, opts, warm, bound_law, counter)
         if fir is not None and fir[1].duration < best[1].duration:
             best = fir
+    elif opts.shape == "spline":
+        from sloshlab.design.ocp import rigid_body_bound as _rigid
+        from sloshlab.design.spline import spline_from_law, spline_optimize
+
+        bound_law = _rigid(path, opts, n_knots=max(opts.ocp_knots, 20))
+        rigid = bound_law.duration(opts.dt)
+        lim = _limits(tray, opts)
+        nw = opts.spline_weights
+        warm_sp = [
+            SplineLaw(bound_law.total, (1.0,) * nw),
+            spline_from_law(bound_law, opts.dt, nw),
+        ]
+
+        def evaluate_sp_kin(laws: Sequence[SplineLaw]) -> list[Evaluation]:
+            return evaluate_candidates(path, tray, laws, opts, sloshing=False)
+
+        def evaluate_sp(laws: Sequence[SplineLaw]) -> list[Evaluation]:
+            return evaluate_candidates(path, tray, laws, opts)
+
+        # the smooth law's own bound (joint limits alone, the tilt included)
+        bound_sp = spline_optimize(path, evaluate_sp_kin, opts, lim, warm_sp, counter)
+        if opts.tilt is not None:
+            rigid_tilt = bound_sp[1].duration
+        best = spline_optimize(
+            path, evaluate_sp, opts, lim, [*warm_sp, bound_sp[0]], counter
+        )
+        if rigid_tilt is not None:
+            # a local search: the optimum (joint limits kept too) may beat it
+            rigid_tilt = min(rigid_tilt, best[1].duration)
     elif opts.shape == "trapezoidal":
         best = _shortest(path, tray, opts, (0.5, 0.5), filt, counter)
     elif opts.shape == "fixed":

@@ -182,7 +182,15 @@ def write_outputs(
     base = result.baseline
     cand = result.candidate
     law: dict[str, Any]
-    if isinstance(cand, KnotLaw):
+    from sloshlab.design.spline import SplineLaw
+
+    if isinstance(cand, SplineLaw):
+        law = {
+            "shape": opts.shape,
+            "spline_duration_s": cand.total_time,
+            "spline_coefficients": [float(x) for x in cand.coefficients()],
+        }
+    elif isinstance(cand, KnotLaw):
         law = {
             "shape": opts.shape,
             "ocp_knots_s": list(cand.knots),
@@ -228,8 +236,10 @@ def write_outputs(
         from sloshlab.design.tilt import compensation_point
 
         ang = result.tilt_angle
+        k_opt = getattr(cand, "tilt_factor", None)
         summary["tilt"] = {
-            "factor": opts.tilt,
+            "factor": opts.tilt if k_opt is None else k_opt,
+            "factor_optimised": opts.tilt_free,
             "smoothing_s": opts.tilt_smoothing,
             "compensation_point_tray_m": [float(x) for x in compensation_point(tray)],
             "max_tilt_deg": None

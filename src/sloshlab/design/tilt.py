@@ -109,7 +109,7 @@ def smooth_acceleration(
 
 
 def tilt_rotations(
-    a: npt.ArrayLike, factor: float = 1.0, *, g: float = G
+    a: npt.ArrayLike, factor: npt.ArrayLike = 1.0, *, g: float = G
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """World-frame tilt that puts the tray axis along ``a - g`` (scaled by ``factor``).
 
@@ -117,7 +117,7 @@ def tilt_rotations(
     ----------
     a : array-like, shape (..., 3)
         Acceleration of the compensation point in the world frame (z up) [m/s^2].
-    factor : float, optional
+    factor : float or array-like broadcasting against ``a[..., 0]``, optional
         Compensation factor in [0, 1]: the fraction of the full tilt angle.
     g : float, optional
         Gravity [m/s^2].
@@ -136,20 +136,21 @@ def tilt_rotations(
         ``factor`` outside [0, 1], or ``g + a_z <= 0`` somewhere (the apparent
         gravity points up: no tilt compensates it).
     """
-    if not (math.isfinite(factor) and 0.0 <= factor <= 1.0):
+    k = np.asarray(factor, dtype=np.float64)
+    if not bool((np.isfinite(k) & (k >= 0.0) & (k <= 1.0)).all()):
         msg = f"tilt factor must be in [0, 1], got {factor!r}"
         raise ConfigError(msg)
     av = np.asarray(a, dtype=np.float64)
     ah = np.linalg.norm(av[..., :2], axis=-1)
     vert = g + av[..., 2]
     if not bool((vert > 0).all()):
-        k = int(np.argmin(vert.reshape(-1)))
+        i = int(np.argmin(vert.reshape(-1)))
         msg = (
-            f"tilt compensation: sample {k} has a downward acceleration of "
-            f"{-av.reshape(-1, 3)[k, 2]:.3f} m/s^2 >= g; the apparent gravity points up"
+            f"tilt compensation: sample {i} has a downward acceleration of "
+            f"{-av.reshape(-1, 3)[i, 2]:.3f} m/s^2 >= g; the apparent gravity points up"
         )
         raise ConfigError(msg)
-    angle = factor * np.arctan2(ah, vert)
+    angle = k * np.arctan2(ah, vert)
     axis = np.zeros_like(av)
     safe = ah > 1e-12
     denom = np.where(safe, ah, 1.0)
@@ -163,7 +164,7 @@ def tilted_poses(
     tcp2world: npt.ArrayLike,
     dt: float,
     point: npt.ArrayLike,
-    factor: float,
+    factor: npt.ArrayLike,
     smoothing: float,
     *,
     g: float = G,
@@ -179,8 +180,10 @@ def tilted_poses(
         Sample period [s].
     point : array-like, shape (3,)
         Compensation point in the tray frame [m] (:func:`compensation_point`).
-    factor, smoothing : float
-        Compensation factor in [0, 1]; width of each moving average [s].
+    factor : float or array-like, shape (...) + (1,)
+        Compensation factor in [0, 1] (one per motion: shape ``(m, 1)``).
+    smoothing : float
+        Width of each moving average [s].
     g : float, optional
         Gravity [m/s^2].
 
