@@ -39,7 +39,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--duration", type=float, default=8.0, help="video length [s]")
     ap.add_argument(
-        "--keep", type=Path, default=None, help="write the pair here instead"
+        "--keep",
+        type=Path,
+        default=None,
+        help="write the pair here instead (a folder that holds one from an earlier "
+        "run with the same --duration is reused, not rendered again)",
     )
     ap.add_argument(
         "--repeat", type=int, default=2, help="repetitions (best is reported)"
@@ -60,15 +64,16 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         d = args.keep or Path(tmp)
         t0 = time.perf_counter()
-        write_synthetic_experiment(
-            d,
-            rig=default_rig(1920, 1080),
-            duration=args.duration,
-            fps=Fraction(60),
-            offset=0.3217,
-            supersampling=1,
-            crf=14,
-        )
+        if not (args.keep and (d / "setup.yaml").is_file()):
+            write_synthetic_experiment(
+                d,
+                rig=default_rig(1920, 1080),
+                duration=args.duration,
+                fps=Fraction(60),
+                offset=0.3217,
+                supersampling=1,
+                crf=14,
+            )
         t_gen = time.perf_counter() - t0
         size_mb = sum((d / f).stat().st_size for f in ("left.mp4", "right.mp4")) / 1e6
         mbps = size_mb * 8 / 2 / args.duration

@@ -44,15 +44,11 @@ def test_model_height_rms_meets_the_target_on_generator_1(
     assert model_gen1.method == "model"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured: the camera-agreement calibration picks an edge depth of 3.7 mm "
-    "on this take, the peak reads +4.6 % (eta RMS 0.27 mm); with 1 mm it would be "
-    "+0.05 %, with 0 mm -1.6 %",
-)
 def test_model_peak_meets_the_target_on_generator_1(
     model_gen1: Any, experiment: Any
 ) -> None:
+    # the level from the rest plane and a level per camera (issue 15, session 3): the
+    # calibrated edge depth (3.7 mm) no longer moves the level; it read +4.6 % before
     _, bias = _scores(model_gen1, experiment.eta(model_gen1.t))
     assert abs(bias) <= PEAK_TARGET
 
@@ -87,13 +83,22 @@ def test_model_beats_the_threshold_plane_on_generator_2(
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured on generator 2's nominal 3-s take (seed 3): eta RMS 0.62 mm, "
-    "peak -2.0 % (the threshold plane: 0.97 mm, +1.5 %); the RMS is 2x the target",
+    reason="measured on generator 2's nominal 2-s take (seed 3) with the rest level "
+    "and a level per camera: eta RMS 0.34 mm (p90 0.55, 4 frames flagged; 0.55 mm "
+    "with the fitted level), target 0.3 mm",
 )
-def test_model_meets_the_targets_on_generator_2(
+def test_model_meets_the_rms_target_on_generator_2(
     gen2_measured: tuple[Any, Any], gen2_nominal: Any
 ) -> None:
     model, _ = gen2_measured
-    rms, bias = _scores(model, gen2_nominal.eta(model.t))
+    rms, _ = _scores(model, gen2_nominal.eta(model.t))
     assert rms <= RMS_TARGET
+
+
+def test_model_meets_the_peak_target_on_generator_2(
+    gen2_measured: tuple[Any, Any], gen2_nominal: Any
+) -> None:
+    # -1.6 % on this take with the rest level (-2.3 % with the fitted level)
+    model, _ = gen2_measured
+    _, bias = _scores(model, gen2_nominal.eta(model.t))
     assert abs(bias) <= PEAK_TARGET

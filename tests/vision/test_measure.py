@@ -103,7 +103,15 @@ def test_lighting_ramp(ramp_experiment: Any) -> None:
     fixed = measure_experiment(ramp_experiment.directory, thresholds="thesis")
     err = fixed.eta - ramp_experiment.eta(fixed.t)
     late = fixed.t > 3.0
-    assert np.nanmax(np.abs(err[late])) > 10e-3  # fixed thresholds: off by centimetres
+    # fixed thresholds lose the edge: 4 mm off at the end. The lost edge is mostly a
+    # level drop, which the rest level does not read as height; the fitted level did,
+    # centimetres off (issue 15, session 3)
+    assert np.nanmax(np.abs(err[late])) > 3e-3
+    old = measure_experiment(
+        ramp_experiment.directory, thresholds="thesis", level="fit"
+    )
+    err_old = old.eta - ramp_experiment.eta(old.t)
+    assert np.nanmax(np.abs(err_old[late])) > 10e-3
 
 
 def _copy(src: Path, dst: Path) -> Path:

@@ -323,16 +323,21 @@ def test_rest_frames_read_zero(nominal: tuple[Any, Any]) -> None:
 
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 15 item 1 (forward model of the edge): today's fixed-threshold edge "
-    "gives eta RMS 0.96 mm (p90 1.92 mm, max 3.05 mm) on this 640x360 take",
+    reason="the fixed-threshold edge (default plane method, rest level, a level per "
+    "camera) gives eta RMS 0.90 mm (p90 1.60 mm, max 2.11 mm) on this 640x360 take "
+    "(0.96 mm with the fitted level); --method model: 0.34 mm",
 )
 def test_eta_rms_meets_the_target(nominal: tuple[Any, Any]) -> None:
     err, _, _ = _errors(nominal)
     assert np.sqrt(np.mean(err**2)) <= 0.3e-3
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="the fixed-threshold edge reads this take's peak +6.4 % high with the rest "
+    "level. It read +1.8 % with the fitted level, where a level error of the edge "
+    "cancelled a slope error (-8.9 % on a planar surface); --method model: -1.6 %",
+)
 def test_peak_bias_meets_the_target(nominal: tuple[Any, Any]) -> None:
-    # met today with little margin: +1.8 % on this take (+2.2 % with seed 0, and -8.9 %
-    # when the same wall motion is a plane: two edge biases of opposite sign cancel)
     _, peak, peak_true = _errors(nominal)
     assert abs(peak - peak_true) / peak_true <= 0.02

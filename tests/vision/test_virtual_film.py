@@ -106,22 +106,15 @@ def test_film_has_a_rest_reference(filmed: dict[str, Any]) -> None:
     assert filmed["meta"]["measurement_rms_m"] < 0.5e-3
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="plane method on this yawing motion: eta RMS 0.34 mm (target 0.3), a "
-    "direction-dependent edge bias (issue 15 Session 2b)",
-)
 def test_film_meets_the_eta_rms_target(filmed: dict[str, Any]) -> None:
+    # 0.17 mm with the rest level and a level per camera (issue 15, session 3); the
+    # fitted level read 0.34 mm, a direction-dependent edge offset taken as height
     err, _ = _errors(filmed)
     assert float(np.sqrt(np.mean(err**2))) <= 0.3e-3
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="plane method reads this motion's peak +7.2 % high (the verify motion "
-    "+4.7 %) once the rest bias is gone (issue 15 Session 2b); target 2 %",
-)
 def test_film_meets_the_peak_target(filmed: dict[str, Any]) -> None:
+    # -0.8 % with the rest level (issue 15, session 3); +7.2 % with the fitted level
     _, truth = _errors(filmed)
     bias = float(np.max(filmed["eta"])) / float(np.max(truth)) - 1.0
     assert abs(bias) <= 0.02

@@ -223,7 +223,10 @@ def write_debug(
                         f"{side} t={m.t[k]:.3f}s eta={m.eta[k] * 1e3:.2f}"
                         f"+-{m.eta_u[k] * 1e3:.2f}mm {flag}"
                     )
-                    coef = None if coefs is None else coefs[k]
+                    coef = None if coefs is None else coefs[k].copy()
+                    if coef is not None and fit.levels is not None:
+                        # this camera's own level (the edge offset it sees)
+                        coef[0] = fit.levels[k, 0 if side == "left" else 1]
                     tiles[(side, k)] = _draw(img, tr, k, coef, m.peak[k], radius, label)
             if n_dec >= last:
                 break

@@ -83,6 +83,7 @@ def measure_experiment(
     edge_depth: float | None = None,
     shape: Literal["plane", "bessel"] = "bessel",
     transfer: Literal["srgb", "linear"] = "srgb",
+    level: Literal["rest", "fit"] = "rest",
 ) -> Measurement:
     """Measure the sloshing height eta(t) from an experiment folder.
 
@@ -118,6 +119,17 @@ def measure_experiment(
     transfer : {"srgb", "linear"}
         ``method="model"``: how the videos encode light (see
         :class:`~sloshlab.vision.segment.HsvThresholds`).
+    level : {"rest", "fit"}
+        ``method="plane"`` or ``"model"``: the surface's level on the axis. ``"rest"``
+        (default): the rest plane's, as volume conservation requires of a plane or an
+        m = 1 mode, so ``eta = R |g - g0|`` from the fitted slope ``g`` alone, and each
+        camera's points get their own level in the fit (a nuisance parameter: the edge
+        sits a tilt-dependent distance below the contact line, nearly the same along
+        the wall one camera sees; :func:`~sloshlab.vision.surface.fit_planes`
+        ``levels="camera"``). ``"fit"``: one shared fitted level and
+        ``eta = (c - c0) + R |g - g0|``, which takes in every level error of the edge
+        (the behaviour before issue 15's session 3; for comparison). The rest-frame
+        check (still liquid) always uses the fitted level.
 
     Returns
     -------
@@ -147,6 +159,9 @@ def measure_experiment(
         raise ConfigError(msg)
     if edge_depth is not None and not (0.0 <= edge_depth < 0.05):
         msg = f"edge_depth must be in [0, 0.05) m, got {edge_depth!r}"
+        raise ConfigError(msg)
+    if level not in ("rest", "fit"):
+        msg = f"level must be 'rest' or 'fit', got {level!r}"
         raise ConfigError(msg)
     if method not in ("model", "plane", "thesis"):
         msg = f"method must be 'model', 'plane' or 'thesis', got {method!r}"
@@ -264,6 +279,7 @@ def measure_experiment(
             init=(spec.fill_height, 0.0, 0.0),
             depth=depth,
             shape=shape,
+            levels="camera" if level == "rest" else "shared",
         )
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN: raised below
@@ -271,9 +287,11 @@ def measure_experiment(
         if not np.all(np.isfinite(rest)):
             msg = "no liquid surface found in the rest frames"
             raise CalibrationError(msg)
-        eta, peak = peak_from_planes(fit.coef, rest, spec.radius)
+        eta, peak = peak_from_planes(fit.coef, rest, spec.radius, level=level)
         # each camera alone, started from the joint fit: their disagreement is a
-        # measure of the error and a per-frame consistency test
+        # measure of the error and a per-frame consistency test (with the fitted level:
+        # one camera's slope alone is poorly conditioned along its line of sight, and
+        # its level and slope errors cancel at the wall it sees)
         init_c = np.where(np.isfinite(fit.coef), fit.coef, [spec.fill_height, 0.0, 0.0])
         eta_cam = []
         for k, c in enumerate(cams):
@@ -289,14 +307,22 @@ def measure_experiment(
                 warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN: a NaN camera
                 r1 = np.nanmedian(f1.coef[:n_rest], axis=0)
             eta_cam.append(
-                peak_from_planes(f1.coef, r1, spec.radius)[0]
+                peak_from_planes(f1.coef, r1, spec.radius, level="fit")[0]
                 if np.all(np.isfinite(r1))
                 else np.full(n, np.nan)
             )
         cam_diff = eta_cam[0] - eta_cam[1]
         assert fit.cov is not None
-        u_fit = plane_eta_uncertainty(fit.coef, fit.cov, rest, spec.radius)
-        _check_rest_is_still(eta[:n_rest], u_fit[:n_rest], tl[:n_rest] - L.t[0])
+        u_fit = plane_eta_uncertainty(fit.coef, fit.cov, rest, spec.radius, level=level)
+        # the rest check sees the level too: a still surface keeps it, a moving one not
+        c_rest = fit.coef[:n_rest]
+        _check_rest_is_still(
+            peak_from_planes(c_rest, rest, spec.radius, level="fit")[0],
+            plane_eta_uncertainty(
+                c_rest, fit.cov[:n_rest], rest, spec.radius, level="fit"
+            ),
+            tl[:n_rest] - L.t[0],
+        )
         n_ok_rest = float(np.median(fit.n_points[:n_rest]))
         cover = np.clip(fit.n_points / max(n_ok_rest, 1.0), 0, 1)
         rms = np.nan_to_num(fit.rms, nan=np.inf)

@@ -19,6 +19,7 @@ is found.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -207,12 +208,20 @@ def find_spikes(
 
 
 def plane_eta_uncertainty(
-    coef: npt.ArrayLike, cov: npt.ArrayLike, rest: npt.ArrayLike, radius: float
+    coef: npt.ArrayLike,
+    cov: npt.ArrayLike,
+    rest: npt.ArrayLike,
+    radius: float,
+    *,
+    level: Literal["rest", "fit"] = "fit",
 ) -> NDArray[np.float64]:
-    """Return the standard uncertainty of ``eta = (c - c0) + R |(a - a0, b - b0)|`` from a plane fit.
+    """Return the standard uncertainty of the height from a plane fit.
 
-    First-order propagation of the per-frame coefficient covariance (the rest plane is
-    a median over many frames and its uncertainty is neglected).
+    The height is ``eta = (c - c0) + R |(a - a0, b - b0)|`` (``level="fit"``) or
+    ``R |(a - a0, b - b0)|`` (``level="rest"``), as in
+    :func:`~sloshlab.vision.surface.peak_from_planes`. First-order propagation of the
+    per-frame coefficient covariance (the rest plane is a median over many frames and its
+    uncertainty is neglected).
 
     Parameters
     ----------
@@ -224,6 +233,8 @@ def plane_eta_uncertainty(
         Rest plane.
     radius : float
         Container radius [m].
+    level : {"fit", "rest"}
+        Which level the height takes (see above).
 
     Returns
     -------
@@ -236,9 +247,10 @@ def plane_eta_uncertainty(
     mag = np.hypot(g[:, 0], g[:, 1])
     with np.errstate(invalid="ignore", divide="ignore"):
         dirn = np.where(mag[:, None] > 1e-12, g / mag[:, None], 0.0)
-    J = np.concatenate([np.ones((cf.shape[0], 1)), radius * dirn], axis=1)
+    dc = 1.0 if level == "fit" else 0.0
+    J = np.concatenate([np.full((cf.shape[0], 1), dc), radius * dirn], axis=1)
     var = np.einsum("ni,nij,nj->n", J, C, J)
     # a flat surface: the direction of the tilt is unknown, use the trace of the slopes
     flat = mag <= 1e-12
-    var[flat] = C[flat, 0, 0] + radius**2 * (C[flat, 1, 1] + C[flat, 2, 2])
+    var[flat] = dc * C[flat, 0, 0] + radius**2 * (C[flat, 1, 1] + C[flat, 2, 2])
     return np.asarray(np.sqrt(np.maximum(var, 0.0)), dtype=np.float64)

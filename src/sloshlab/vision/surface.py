@@ -28,7 +28,7 @@ import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
 
-from sloshlab.errors import ShapeError
+from sloshlab.errors import ConfigError, ShapeError
 
 __all__ = [
     "PlaneFit",
@@ -162,6 +162,9 @@ class PlaneFit:
         Covariance of ``(c, a, b)`` [m^2, m, -]: ``s^2 (A^T W A)^-1`` with the final
         Huber weights and the robust scale ``s``, inflated by ``correlation_length``
         (neighbouring edge columns are not independent); NaN where the fit is NaN.
+    levels : ndarray, shape (n, n_cameras) or None
+        ``levels="camera"``: each camera's own level ``c_k`` [m] (``coef``'s ``c`` is
+        their mean); None for a shared level.
     """
 
     coef: NDArray[np.float64]
@@ -169,6 +172,7 @@ class PlaneFit:
     n_points: NDArray[np.int64]
     inlier_fraction: NDArray[np.float64]
     cov: NDArray[np.float64] | None = None
+    levels: NDArray[np.float64] | None = None
 
 
 def _nanmedian_rows(a: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -178,23 +182,67 @@ def _nanmedian_rows(a: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.asarray(np.nanmedian(a, axis=1), dtype=np.float64)
 
 
+#: Weight of the tie between the cameras' levels (``levels="camera"``), relative to one
+#: edge point: negligible where a camera has points, and it sets an absent camera's level.
+_LEVEL_TIE = 1e-6
+
+
+def _normal_matrix(
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    w: NDArray[np.float64],
+    onehot: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Return ``A^T W A`` for ``z = sum_k c_k [point of level k] + a x + b y``.
+
+    Inputs (n, p); ``onehot`` (p, n_lev) says which level each point column has. With
+    several levels a weak tie ``_LEVEL_TIE sum_{k<l} (c_k - c_l)^2`` is added.
+    """
+    n_lev = onehot.shape[1]
+    A = np.concatenate(
+        [
+            np.broadcast_to(onehot, (*x.shape, n_lev)),
+            x[..., None],
+            y[..., None],
+        ],
+        axis=-1,
+    )  # (n, p, n_lev + 2)
+    M = np.einsum("npi,npj->nij", A * w[..., None], A)
+    if n_lev > 1:
+        M[:, :n_lev, :n_lev] += _LEVEL_TIE * (
+            n_lev * np.eye(n_lev) - np.ones((n_lev, n_lev))
+        )
+    M += np.eye(n_lev + 2)[None] * 1e-12
+    return np.asarray(M, dtype=np.float64)
+
+
 def _weighted_plane(
     x: NDArray[np.float64],
     y: NDArray[np.float64],
     z: NDArray[np.float64],
     w: NDArray[np.float64],
+    onehot: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
-    """Batched weighted least squares for z = c + a x + b y; inputs (n, p)."""
-    one = np.ones_like(x)
-    A = np.stack([one, x, y], axis=-1)  # (n, p, 3)
-    Aw = A * w[..., None]
-    M = np.einsum("npi,npj->nij", Aw, A)
-    v = np.einsum("npi,np->ni", Aw, z)
-    M += np.eye(3)[None] * 1e-12
-    out = np.full((x.shape[0], 3), np.nan)
+    """Batched weighted least squares for z = c + a x + b y; inputs (n, p).
+
+    With ``onehot`` (p, n_lev), each point column has its own level ``c_k``; the result
+    is then ``(c_1, ..., c_n_lev, a, b)`` per frame.
+    """
+    oh = np.ones((x.shape[1], 1)) if onehot is None else onehot
+    n_lev = oh.shape[1]
+    M = _normal_matrix(x, y, w, oh)
+    Aw_z = np.concatenate(
+        [
+            np.einsum("np,pk->nk", w * z, oh),
+            np.einsum("np,np->n", w * x, z)[:, None],
+            np.einsum("np,np->n", w * y, z)[:, None],
+        ],
+        axis=1,
+    )
+    out = np.full((x.shape[0], n_lev + 2), np.nan)
     ok = np.linalg.cond(M) < 1e10
     if ok.any():
-        out[ok] = np.linalg.solve(M[ok], v[ok][..., None])[..., 0]
+        out[ok] = np.linalg.solve(M[ok], Aw_z[ok][..., None])[..., 0]
     return out
 
 
@@ -211,6 +259,7 @@ def fit_planes(
     correlation_length: float = 4.0,
     depth: Sequence[float] | None = None,
     shape: Literal["plane", "bessel"] = "plane",
+    levels: Literal["shared", "camera"] = "shared",
 ) -> PlaneFit:
     """Fit the surface plane per frame to upper-edge rays of one or more cameras.
 
@@ -248,6 +297,13 @@ def fit_planes(
         is the same on the wall (so ``coef`` and :func:`peak_from_planes` keep their
         meaning) and flat across the wall (``d/dr (r B) = 0`` at ``r = R``). It matters
         only for points off the wall (``depth`` > 0).
+    levels : {"shared", "camera"}
+        ``"shared"``: one level ``c`` for all cameras. ``"camera"``: each camera's
+        points get their own level ``c_k`` (a nuisance parameter: an edge that sits the
+        same distance below the contact line all along the wall that camera sees, which
+        differs between cameras when the surface tilts), and the slopes are shared; use
+        it with :func:`peak_from_planes` ``level="rest"``. Where a camera has no points
+        in a frame its level follows the others' (a weak tie between the levels).
 
     Returns
     -------
@@ -256,6 +312,9 @@ def fit_planes(
     if depth is not None and len(depth) != len(cams):
         msg = f"depth has {len(depth)} values for {len(cams)} cameras"
         raise ShapeError(msg)
+    if levels not in ("shared", "camera"):
+        msg = f"levels must be 'shared' or 'camera', got {levels!r}"
+        raise ConfigError(msg)
     pts = []
     for origin, dirs in cams:
         near, far, off = wall_intersections(origin, dirs, radius)
@@ -264,17 +323,28 @@ def fit_planes(
         far[~keep] = np.nan
         pts.append((np.asarray(origin, float), near, far))
     n = pts[0][1].shape[0]
-    coef = np.broadcast_to(np.asarray(init, dtype=np.float64), (n, 3)).copy()
+    n_lev = len(pts) if levels == "camera" else 1
+    # which level each point column belongs to: (n_cols_total, n_lev) one-hot
+    onehot = np.concatenate(
+        [
+            np.tile(np.eye(n_lev)[k if n_lev > 1 else 0], (near.shape[1], 1))
+            for k, (_, near, _) in enumerate(pts)
+        ],
+        axis=0,
+    )
+    init_c = np.broadcast_to(np.asarray(init, dtype=np.float64), (n, 3))
+    coef = init_c.copy()
+    lev = np.repeat(coef[:, :1], n_lev, axis=1)
     x = y = z = w = None
     for _ in range(n_iter):
         xs, ys, zs = [], [], []
         for k, (origin, near, far) in enumerate(pts):
+            ck = coef.copy()
+            ck[:, 0] = lev[:, k if n_lev > 1 else 0]
             if depth is not None:
-                sel = edge_points(near, far, coef, float(depth[k]))
+                sel = edge_points(near, far, ck, float(depth[k]))
             else:
-                plane_at_cam = (
-                    coef[:, 0] + coef[:, 1] * origin[0] + coef[:, 2] * origin[1]
-                )
+                plane_at_cam = ck[:, 0] + ck[:, 1] * origin[0] + ck[:, 2] * origin[1]
                 above = (origin[2] > plane_at_cam)[:, None, None]
                 sel = np.where(above, far, near)
             xs.append(sel[..., 0])
@@ -287,23 +357,26 @@ def fit_planes(
             x, y = x * sc, y * sc
         valid = np.isfinite(z)
         xv, yv, zv = (np.where(valid, v, 0.0) for v in (x, y, z))
-        pred = coef[:, :1] + coef[:, 1:2] * xv + coef[:, 2:3] * yv
+        pred = lev @ onehot.T + coef[:, 1:2] * xv + coef[:, 2:3] * yv
         r = np.where(valid, zv - np.nan_to_num(pred), np.nan)
         with np.errstate(all="ignore"):
             scale = np.maximum(1.4826 * _nanmedian_rows(np.abs(r)), min_scale)
         scale = np.where(np.isfinite(scale), scale, min_scale)
         u = np.abs(np.nan_to_num(r)) / (huber * scale[:, None])
         w = np.where(valid, np.where(u <= 1.0, 1.0, 1.0 / np.maximum(u, 1e-12)), 0.0)
-        new = _weighted_plane(xv, yv, zv, w)
+        new = _weighted_plane(xv, yv, zv, w, onehot)
         ok = np.isfinite(new).all(axis=1) & (valid.sum(axis=1) >= min_points)
-        coef[ok] = new[ok]
+        lev[ok] = new[ok, :n_lev]
+        coef[ok, 1:] = new[ok, n_lev:]
+        coef[ok, 0] = lev[ok].mean(axis=1)
         coef[~ok] = np.nan
         coef_nan = ~np.isfinite(coef).all(axis=1)
-        coef[coef_nan] = np.broadcast_to(np.asarray(init, float), (n, 3))[coef_nan]
+        coef[coef_nan] = init_c[coef_nan]
+        lev[coef_nan] = init_c[coef_nan, :1]
     assert x is not None and y is not None and z is not None
     valid = np.isfinite(z)
     xv, yv, zv = (np.where(valid, v, 0.0) for v in (x, y, z))
-    pred = coef[:, :1] + coef[:, 1:2] * xv + coef[:, 2:3] * yv
+    pred = lev @ onehot.T + coef[:, 1:2] * xv + coef[:, 2:3] * yv
     r = np.where(valid, zv - pred, np.nan)
     with np.errstate(all="ignore"):
         scale = np.maximum(1.4826 * _nanmedian_rows(np.abs(r)), min_scale)
@@ -315,26 +388,41 @@ def fit_planes(
         frac = inl.sum(axis=1) / np.maximum(n_pts, 1)
         u = np.abs(np.nan_to_num(r)) / (huber * scale[:, None])
         w = np.where(valid, np.where(u <= 1.0, 1.0, 1.0 / np.maximum(u, 1e-12)), 0.0)
-    one = np.ones_like(xv)
-    A = np.stack([one, xv, yv], axis=-1)
-    M = np.einsum("npi,npj->nij", A * w[..., None], A) + np.eye(3)[None] * 1e-12
+    M = _normal_matrix(xv, yv, w, onehot)
     cov = np.full((n, 3, 3), np.nan)
     okc = np.linalg.cond(M) < 1e10
     if okc.any():
-        cov[okc] = (
+        full = (
             np.linalg.inv(M[okc])
             * (scale[okc, None, None] ** 2)
             * max(correlation_length, 1.0)
         )
+        # (c, a, b) with c the mean of the levels
+        J = np.zeros((3, n_lev + 2))
+        J[0, :n_lev] = 1.0 / n_lev
+        J[1, n_lev] = J[2, n_lev + 1] = 1.0
+        cov[okc] = J @ full @ J.T
     bad = n_pts < min_points
     coef[bad] = np.nan
     rms[bad] = np.nan
     cov[bad] = np.nan
-    return PlaneFit(coef, rms, n_pts.astype(np.int64), frac, cov)
+    lev[bad] = np.nan
+    return PlaneFit(
+        coef,
+        rms,
+        n_pts.astype(np.int64),
+        frac,
+        cov,
+        lev if levels == "camera" else None,
+    )
 
 
 def peak_from_planes(
-    coef: npt.ArrayLike, rest: npt.ArrayLike, radius: float
+    coef: npt.ArrayLike,
+    rest: npt.ArrayLike,
+    radius: float,
+    *,
+    level: Literal["rest", "fit"] = "fit",
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Sloshing height and peak point from plane coefficients.
 
@@ -346,20 +434,32 @@ def peak_from_planes(
         ``(c0, a0, b0)`` of the rest surface (median over frames at rest).
     radius : float
         Container radius [m].
+    level : {"fit", "rest"}
+        ``"fit"``: the surface's level on the axis is the fitted ``c``, so
+        ``eta = (c - c0) + R |(a - a0, b - b0)|``. ``"rest"``: it is the rest level
+        ``c0``, so ``eta = R |(a - a0, b - b0)|``: a plane (or any m = 1 mode shape, whose
+        mean over the cross-section is zero) keeps the liquid's volume only with
+        ``c = c0``, and a level error of the edge (an edge offset the same along the
+        wall) then cannot enter the height.
 
     Returns
     -------
     eta : ndarray, shape (n,)
-        ``(c - c0) + R |(a - a0, b - b0)|`` [m].
+        Height of the highest point of the contact line above rest [m].
     peak : ndarray, shape (n, 3)
         Peak point on the wall in the container frame [m]: ``R (a, b)/|(a, b)|`` (the
         tilt relative to rest), ``z = c0 + eta``; x = y = 0 for a flat surface.
     """
+    if level not in ("rest", "fit"):
+        msg = f"level must be 'rest' or 'fit', got {level!r}"
+        raise ConfigError(msg)
     cf = np.asarray(coef, dtype=np.float64)
     r0 = np.asarray(rest, dtype=np.float64)
     g = cf[:, 1:] - r0[1:]
     mag = np.hypot(g[:, 0], g[:, 1])
-    eta = (cf[:, 0] - r0[0]) + radius * mag
+    eta = radius * mag
+    if level == "fit":
+        eta = eta + (cf[:, 0] - r0[0])
     with np.errstate(invalid="ignore", divide="ignore"):
         dirn = np.where(mag[:, None] > 0, g / mag[:, None], 0.0)
     peak = np.concatenate([radius * dirn, (r0[0] + eta)[:, None]], axis=1)
