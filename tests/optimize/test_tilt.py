@@ -195,3 +195,24 @@ def test_the_law_smoothing_keeps_a_rest_to_rest_law_on_the_path(
     # 2 max|x| / w per sample, where the unsmoothed law jumps by its full size
     peak = float(np.abs(prof[2]).max())
     assert float(np.abs(np.diff(sdd)).max()) <= 2 * peak / w * (1 + 1e-9) + 1e-9
+
+
+def test_a_wrist_pivot_keeps_the_wrist_centre_on_its_path() -> None:
+    """``pivot``: the rotation centre keeps its nominal path, the point moves off it."""
+    dt = 0.002
+    t = np.arange(0, 1.0, dt)
+    x = 0.2 * (10 * t**3 - 15 * t**4 + 6 * t**5)
+    T = np.broadcast_to(np.eye(4), (t.size, 4, 4)).copy()
+    T[:, 0, 3] = x
+    d = np.array([0.0, 0.0, 0.016])
+    pivot = np.array([0.0, 0.0, -0.2])
+    Tt, angle, ok = tilted_poses(T, dt, d, 1.0, 0.02, pivot=pivot)
+    assert bool(ok) and float(angle.max()) > 0.01
+    wc = Tt[:, :3, 3] + np.einsum("nij,j->ni", Tt[:, :3, :3], pivot)
+    np.testing.assert_allclose(wc, T[:, :3, 3] + pivot, atol=1e-12)
+    pc = Tt[:, :3, 3] + np.einsum("nij,j->ni", Tt[:, :3, :3], d)
+    assert float(np.abs(pc - (T[:, :3, 3] + d)).max()) > 1e-3
+    with pytest.raises(ConfigError, match="tilt_pivot"):
+        DesignOptions(tilt=1.0, tilt_pivot="elbow")
+    with pytest.raises(ConfigError, match="tilt_free"):
+        DesignOptions(tilt=0.5, tilt_free=True, shape="ocp")

@@ -383,6 +383,11 @@ class DesignOptions:
         no tilt. The tilted poses are solved by IK per sample (the branch nearest
         the untilted joints, continuity checked), and the joint limits and the
         models see the tilted motion.
+    tilt_pivot : {"pendulum", "wrist"}
+        Rotation centre of the tilt: the compensation point itself (exact, S7
+        section IV-A; the arm swings the wrist around it), or the robot's wrist
+        centre (only the wrist joints tilt; the containers then move off the path
+        by the tilt and the models see that).
     tilt_free : bool
         ``shape="spline"`` with ``tilt``: the compensation factor is one more
         variable of the optimisation, in [0, 1], started from ``tilt``.
@@ -431,6 +436,7 @@ class DesignOptions:
     tilt_smoothing: float = 0.05
     law_smoothing: float = 0.0
     tilt_free: bool = False
+    tilt_pivot: str = "pendulum"
     spline_weights: int = 10
 
     def __post_init__(self) -> None:
@@ -497,6 +503,9 @@ class DesignOptions:
             raise ConfigError(msg)
         if not (math.isfinite(self.tilt_smoothing) and self.tilt_smoothing >= 0):
             msg = f"tilt_smoothing must be >= 0 s, got {self.tilt_smoothing!r}"
+            raise ConfigError(msg)
+        if self.tilt_pivot not in ("pendulum", "wrist"):
+            msg = f"tilt_pivot must be 'pendulum' or 'wrist', got {self.tilt_pivot!r}"
             raise ConfigError(msg)
         if self.tilt_free and (self.tilt is None or self.shape != "spline"):
             msg = "tilt_free needs a tilt (its start factor) and shape='spline'"
@@ -687,8 +696,14 @@ def _realise(
         ],
         dtype=np.float64,
     )
+    pivot = None
+    if opts.tilt_pivot == "wrist":
+        from sloshlab.frames import invert_transforms
+
+        wc = np.array([0.0, 0.0, -path.robot.opw.c4, 1.0])  # flange frame
+        pivot = (invert_transforms(path.flange2tcp) @ wc)[:3]
     Tt, angle, up_ok = tilted_poses(
-        T, dt, compensation_point(tray), factors, opts.tilt_smoothing
+        T, dt, compensation_point(tray), factors, opts.tilt_smoothing, pivot=pivot
     )
     qt, oks = tilted_joints(path.robot, path.flange2tcp, Tt, q, dt)
     oks = oks & up_ok
@@ -1163,13 +1178,21 @@ def optimize_motion(
     kin_bound = min(kin_cache.values())
     base = None
     if baseline:
-        if opts.shape == "trapezoidal" and not opts.exp_filter:
+        plain = opts.tilt is None and opts.law_smoothing == 0.0
+        if opts.shape == "trapezoidal" and not opts.exp_filter and plain:
             thesis = (Candidate(best[0].durations), best[1])
-        if thesis is None:
+        if thesis is None or not plain:
+            # the unshaped motion: the thesis law, no filter, no tilt, no smoothing
             thesis = _shortest(
                 path,
                 tray,
-                replace(opts, exp_filter=False),
+                replace(
+                    opts,
+                    exp_filter=False,
+                    tilt=None,
+                    tilt_free=False,
+                    law_smoothing=0.0,
+                ),
                 (0.5, 0.5),
                 (None, 0.0),
                 counter,

@@ -167,6 +167,7 @@ def tilted_poses(
     factor: npt.ArrayLike,
     smoothing: float,
     *,
+    pivot: npt.ArrayLike | None = None,
     g: float = G,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
     """Tilt-compensated tray poses about the compensation point.
@@ -184,13 +185,18 @@ def tilted_poses(
         Compensation factor in [0, 1] (one per motion: shape ``(m, 1)``).
     smoothing : float
         Width of each moving average [s].
+    pivot : array-like, shape (3,), optional
+        Rotation centre in the tray frame [m]; default ``point`` (exact
+        compensation). Another pivot (e.g. the wrist centre, which spares the arm)
+        keeps its own nominal path instead, and the compensation point then moves
+        off its path by the tilt (the models see it).
     g : float, optional
         Gravity [m/s^2].
 
     Returns
     -------
     poses : ndarray, shape (..., n, 4, 4)
-        Tilted tray poses; the compensation point keeps its nominal path.
+        Tilted tray poses; the pivot keeps its nominal path.
     angle : ndarray, shape (..., n)
         Tilt angle [rad].
     ok : ndarray of bool, shape (...)
@@ -210,9 +216,11 @@ def tilted_poses(
     acc = np.where(ok[..., None, None], acc, 0.0)
     Rt, angle = tilt_rotations(acc, factor, g=g)
     R = Rt @ R0
+    c = d if pivot is None else np.asarray(pivot, dtype=np.float64)
+    pr = T[..., :3, 3] + R0 @ c
     out = T.copy()
     out[..., :3, :3] = R
-    out[..., :3, 3] = pc - R @ d
+    out[..., :3, 3] = pr - R @ c
     return out, angle, np.asarray(ok, dtype=np.bool_)
 
 
