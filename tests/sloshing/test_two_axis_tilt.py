@@ -330,3 +330,20 @@ def test_p6d_rhs_reads_only_the_frame_inputs() -> None:
     rhs_pend_6d(0.0, x, u, p, a)
     rhs_pend_6d(0.0, x, v, p, b)
     np.testing.assert_array_equal(a, b)
+
+
+def test_a_motion_without_its_frame_falls_back_to_the_fixed_axis_and_says_so() -> None:
+    import dataclasses
+    import warnings
+
+    t = np.arange(0.0, 2.0, 0.002)
+    T = np.tile(np.eye(4), (t.size, 1, 1))
+    T[:, :3, :3] = _smooth_rotation(t)
+    m = motion_from_ee(t, T)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        full = predict(m, Container(), "multimode")
+    bare = dataclasses.replace(m, frame=None, frame_rate=None, frame_acc=None)
+    with pytest.warns(UserWarning, match="perpendicular to its tilt axis"):
+        one_axis = predict(bare, Container(), "multimode")
+    assert abs(one_axis.peak - full.peak) > 1e-4  # the dropped part matters here

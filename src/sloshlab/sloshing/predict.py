@@ -357,7 +357,8 @@ def _warn_tilt(model: str, spec: _Spec, motions: Sequence[ContainerMotion]) -> N
 
     * The Schoenflies models (P1, P2, PYX, PZY, L1, L2, NL1, NL2, Lk, NLk) ignore tilt:
       on a wrist-compensated motion they predict the uncompensated sloshing.
-    * multimode and P6D take the orientation in full (two-axis tilt): no warning.
+    * multimode and P6D take the orientation in full (two-axis tilt): no warning,
+      unless a motion carries an orientation but no twist-free ``frame``.
     * The other tilting models take the tilt about one fixed horizontal axis
       (``motion.tilt_axis``, the axis at the largest tilt). A motion whose tilt axis
       turns (tilt compensation of a 2-D path) also tilts about the perpendicular axis;
@@ -366,8 +367,7 @@ def _warn_tilt(model: str, spec: _Spec, motions: Sequence[ContainerMotion]) -> N
       the planar ones (PL, PNL, Ptilt_planar) drop both (issue 11 item 6,
       docs/notes/issue-11.md).
     """
-    if spec.rhs in _TILT_GENERAL:
-        return
+    general = spec.rhs in _TILT_GENERAL
     tilt = max(float(np.max(np.abs(m.tilt))) for m in motions)
     if spec.rhs in _TILT_BLIND:
         if tilt > TILT_WARN:
@@ -380,7 +380,9 @@ def _warn_tilt(model: str, spec: _Spec, motions: Sequence[ContainerMotion]) -> N
         return
     off = 0.0
     for m in motions:
-        if m.orientation is not None:
+        # multimode and P6D read the twist-free frame; a motion built without one
+        # (orientation but no frame) falls back to the fixed tilt axis
+        if m.orientation is not None and not (general and m.frame is not None):
             along = np.clip(m.orientation[:, :, 2] @ m.tilt_axis, -1.0, 1.0)
             off = max(off, float(np.max(np.abs(np.arcsin(along)))))
     if off > TILT_WARN:
