@@ -26,8 +26,8 @@ eta_<MODEL> for --model all) and one column per extra output (direction_rad, the
 azimuth of the highest wall point, and model-specific parts such as eta_parabola).
 
 Models (thesis names): P1, P2, L1, L2, NL1, NL2; for tilting motions Ltilt, NLtilt,
-Ptilt; multimode for the N-mode potential-flow reference; also Lk, NLk, PL, PNL,
-Ptilt_planar, PYX, PZY.
+Ptilt (one tilt axis), P6D and multimode (any tilt, e.g. a turning axis); multimode is
+the N-mode potential-flow reference; also Lk, NLk, PL, PNL, Ptilt_planar, PYX, PZY.
 
 Example:
   sloshlab predict --model NL1 --radius-m 0.049 --fill-height-m 0.08 traj.csv -o eta.csv

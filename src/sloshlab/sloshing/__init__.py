@@ -8,14 +8,16 @@ Public API (stable contract; SI units, time-first arrays)
     ``omega, length, mass, stiffness, damping_coeff, zeta, gamma_l, gamma_nl, k_pend,
     h_mass, hinge`` for mode n = 1, 2, ...; ``container.modes`` is the tuple of all.
 ``MODEL_NAMES``
-    ``("P1", "P2", "L1", "L2", "NL1", "NL2", "Ltilt", "NLtilt", "Ptilt", "multimode",
+    ``("P1", "P2", "L1", "L2", "NL1", "NL2", "Ltilt", "NLtilt", "Ptilt", "P6D", "multimode",
     "Lk", "NLk", "PL", "PNL", "Ptilt_planar", "PZY", "PYX")``.
 ``ContainerMotion``
     Model inputs on a uniform time grid: ``t (N,)`` [s], ``acc (N, 3)`` acceleration of
     the container reference point (bottom centre) in world axes [m/s^2] (gravity not
     included), ``yaw, yaw_rate, yaw_acc (N,)`` container yaw about world z, ``tilt,
-    tilt_rate, tilt_acc (N,)`` tilt about the horizontal ``tilt_axis (3,)``, and
-    ``orientation (N, 3, 3)`` container-to-world rotation.
+    tilt_rate, tilt_acc (N,)`` tilt about the horizontal ``tilt_axis (3,)``,
+    ``orientation (N, 3, 3)`` container-to-world rotation, and the twist-free container
+    frame ``frame (N, 3, 3)`` with its angular velocity and acceleration about its two
+    horizontal axes ``frame_rate, frame_acc (N, 2)`` (what multimode and P6D read).
 ``motion_from_ee(t, tcp2world, *, bottom_offset=0.0, tilt_axis=None) -> ContainerMotion``
     From sampled TCP poses ``(N, 4, 4)`` in the world frame (z up), by smooth
     differentiation of the sampled poses.
