@@ -12,6 +12,10 @@ Needs the lab data (``SLOSHLAB_SHARED`` or ../shared). Run:
 ``python benchmarks/optimize.py [--quick] [--shape ocp --ocp-knots N --ocp-iterations K]``
 (``--quick``: the thesis law shape only; ``--shape ocp``: the optimal-control law of
 :mod:`sloshlab.design.ocp`, also printing the rigid-body bound and a CPU profile).
+
+The tilt case (issue 13, Session 3): ``--shape spline --tilt 0.5 --tilt-smoothing-s
+0.04 --check-model P6D`` (multimode optimised, P6D in the constraint; the smooth law of
+:mod:`sloshlab.design.spline`, the tilt of :mod:`sloshlab.design.tilt`).
 """
 
 from __future__ import annotations
