@@ -86,6 +86,45 @@ def test_deadline_missed_while_moving_brakes_to_rest(robot, q_start, smooth_move
     assert not d2.alarms
 
 
+@pytest.mark.parametrize("t_gap", [0.2, 0.25, 0.3, 0.33])
+@pytest.mark.parametrize("n_gap", [5, 10, 15])
+def test_a_lagging_arm_catches_up_without_passing_the_end(
+    robot, q_start, smooth_move, t_gap, n_gap
+):
+    """Issue 14's "9 mrad overshoot": commands held back, then delivered one per cycle.
+
+    A late stream (or a late transport) leaves ``n_gap`` cycles without a command while
+    the arm moves; the node then feeds the held commands one per cycle. The arm falls
+    behind and must catch up. Before the fix it caught up at feed-forward plus feedback
+    speed, faster than it could stop, passed the last command by up to 46 mrad, was
+    still moving 50 ms after it, and the deadline alarm braked it there (latched).
+    The reference is the stream's own last command.
+    """
+    t, q = smooth_move(q_start, [0.2, 0, 0, 0, 0, 0], 0.4)  # test_ros_names' motion
+    d = SimulatedDriver(robot, q_start)
+    k_gap = int(round(t_gap / DT))
+    out = []
+    for k, qk in enumerate(q):
+        if k == k_gap:
+            for _ in range(n_gap):  # no command arrives in these cycles
+                out.append(d.step())
+        assert d.command(qk), d.fault
+        out.append(d.step())
+    for _ in range(250):  # the stream ended at rest
+        out.append(d.step())
+    out_q = np.array(out)
+    assert not d.alarms, d.alarms[0].text
+    assert not d.moving
+    # never past the end of the motion (joint 1 moves +0.2 rad), and at the end there
+    np.testing.assert_array_less(out_q[:, 0], q[-1, 0] + 1e-12)
+    np.testing.assert_allclose(out_q[-1], q[-1], rtol=0, atol=1e-9)
+    # and still within the driver's own bounds
+    v = np.diff(np.vstack([q_start, out_q]), axis=0) / DT
+    assert np.abs(v[:, 0]).max() <= robot.velocity_limits[0] + 1e-9
+    a = np.diff(np.vstack([np.zeros(6), v]), axis=0) / DT
+    assert np.abs(a[:, 0]).max() <= robot.acceleration_limits[0] + 1e-6
+
+
 def test_bad_driver_config(robot, q_start):
     with pytest.raises(ConfigError, match="deadline must be > 0"):
         DriverConfig(deadline=0)

@@ -199,8 +199,10 @@ def _two_cells(procs, tmp_path, q_start, smooth_move, backend, env):
     assert rc == 0 and "succeeded" in out_b, out_b
     drv_a, drv_b = procs.stop(da), procs.stop(db)
     # each arm ended where its own motion ends: joint 1 moved only in A, joint 6 only in B
-    # (within the goal tolerance the stream checked, 0.01 rad: under load the simulated
-    # driver once ended 0.0094 rad past the last command; see docs/notes/issue-14.md)
+    # (within the goal tolerance the stream checked, 0.01 rad: what the stream
+    # guarantees; the names are under test here. The 0.0094 rad a loaded driver once
+    # ended past the last command was the step filter's catch-up, fixed and tested in
+    # test_driver.py; see docs/notes/issue-14.md, session 3)
     np.testing.assert_allclose(_final_q(drv_a), qa[-1], atol=0.01)
     np.testing.assert_allclose(_final_q(drv_b), qb[-1], atol=0.01)
     # and no driver received the other stream's commands

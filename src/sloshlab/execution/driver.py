@@ -274,6 +274,15 @@ class SimulatedDriver:
         v_fb = np.sign(err) * np.minimum(np.abs(err) / dt, v_brake)
         v_ff = np.where(self.target_velocity * err > 0, self.target_velocity, 0.0)
         v_des = np.clip(v_ff + v_fb, -vmax, vmax)
+        # towards the target, no faster than the arm can stop within the error plus the
+        # target's own stopping distance at a_max (v_ff^2 / 2a): v_fb alone assumes a
+        # target at rest, so a lagging arm catching up at v_ff + v_fb overshot the end
+        # of the motion by ~v_ff v_fb / a (issue 14: 9.4 mrad). Tracking is unchanged:
+        # with err = v_ff dt the bound is sqrt((ad + v_ff)^2) - ad = v_ff.
+        v_stop = np.sqrt(ad * ad + 2.0 * self._acc * np.abs(err) + v_ff * v_ff) - ad
+        v_des = np.where(
+            v_des * err > 0, np.sign(v_des) * np.minimum(np.abs(v_des), v_stop), v_des
+        )
         v_des = np.where(np.abs(v_des * dt) > np.abs(err), err / dt, v_des)
         # the arm's acceleration is bounded: a command that stops abruptly is overshot
         v_new = self.v + np.clip(v_des - self.v, -self._acc * dt, self._acc * dt)
