@@ -383,11 +383,12 @@ class DesignOptions:
         no tilt. The tilted poses are solved by IK per sample (the branch nearest
         the untilted joints, continuity checked), and the joint limits and the
         models see the tilted motion.
-    tilt_pivot : {"pendulum", "wrist"}
+    tilt_pivot : {"pendulum", "flange", "wrist"}
         Rotation centre of the tilt: the compensation point itself (exact, S7
-        section IV-A; the arm swings the wrist around it), or the robot's wrist
-        centre (only the wrist joints tilt; the containers then move off the path
-        by the tilt and the models see that).
+        section IV-A; the arm swings the wrist around it), the flange centre, or
+        the robot's wrist centre (only the wrist joints tilt). Away from the
+        compensation point the containers move off the path by the tilt, and the
+        models see that.
     tilt_free : bool
         ``shape="spline"`` with ``tilt``: the compensation factor is one more
         variable of the optimisation, in [0, 1], started from ``tilt``.
@@ -504,8 +505,11 @@ class DesignOptions:
         if not (math.isfinite(self.tilt_smoothing) and self.tilt_smoothing >= 0):
             msg = f"tilt_smoothing must be >= 0 s, got {self.tilt_smoothing!r}"
             raise ConfigError(msg)
-        if self.tilt_pivot not in ("pendulum", "wrist"):
-            msg = f"tilt_pivot must be 'pendulum' or 'wrist', got {self.tilt_pivot!r}"
+        if self.tilt_pivot not in ("pendulum", "flange", "wrist"):
+            msg = (
+                "tilt_pivot must be 'pendulum', 'flange' or 'wrist', got "
+                f"{self.tilt_pivot!r}"
+            )
             raise ConfigError(msg)
         if self.tilt_free and (self.tilt is None or self.shape != "spline"):
             msg = "tilt_free needs a tilt (its start factor) and shape='spline'"
@@ -697,10 +701,11 @@ def _realise(
         dtype=np.float64,
     )
     pivot = None
-    if opts.tilt_pivot == "wrist":
+    if opts.tilt_pivot in ("wrist", "flange"):
         from sloshlab.frames import invert_transforms
 
-        wc = np.array([0.0, 0.0, -path.robot.opw.c4, 1.0])  # flange frame
+        depth = path.robot.opw.c4 if opts.tilt_pivot == "wrist" else 0.0
+        wc = np.array([0.0, 0.0, -depth, 1.0])  # in the flange frame
         pivot = (invert_transforms(path.flange2tcp) @ wc)[:3]
     Tt, angle, up_ok = tilted_poses(
         T, dt, compensation_point(tray), factors, opts.tilt_smoothing, pivot=pivot
