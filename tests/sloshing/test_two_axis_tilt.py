@@ -318,18 +318,20 @@ def test_p6d_is_odeschoenp_for_an_upright_container(yawing_frame: bool) -> None:
     assert np.max(np.abs(got[:, :2])) > 0.05
 
 
-def test_p6d_rhs_reads_only_the_frame_inputs() -> None:
-    # the general pendulum takes its inputs from the twist-free frame columns only
+def test_the_frame_models_read_only_the_frame_inputs() -> None:
+    # multimode and P6D take their inputs from the twist-free frame columns only (the
+    # integrator interpolates only those at the half steps for them)
     rng = np.random.default_rng(1)
-    p, _ = _params(_spec("P6D"), Container())
-    u = rng.normal(size=23)
-    v = u.copy()
-    v[:13] = rng.normal(size=13)
-    x = rng.normal(scale=0.2, size=4)
-    a, b = np.empty(4), np.empty(4)
-    rhs_pend_6d(0.0, x, u, p, a)
-    rhs_pend_6d(0.0, x, v, p, b)
-    np.testing.assert_array_equal(a, b)
+    for rhs, model, n in ((rhs_pend_6d, "P6D", 4), (rhs_multimode, "multimode", 12)):
+        p, _ = _params(_spec(model), Container())
+        u = rng.normal(size=23)
+        v = u.copy()
+        v[:13] = rng.normal(size=13)
+        x = rng.normal(scale=0.2, size=n)
+        a, b = np.empty(n), np.empty(n)
+        rhs(0.0, x, u, p, a)
+        rhs(0.0, x, v, p, b)
+        np.testing.assert_array_equal(a, b)
 
 
 def test_a_motion_without_its_frame_falls_back_to_the_fixed_axis_and_says_so() -> None:

@@ -129,7 +129,11 @@ def _rk4_one(
     xs = np.empty(n)
     n_in = U.shape[1]
     um = np.zeros(n_in)
-    if model_id != 6 and model_id != 8:
+    # the half-step inputs a model reads: columns 13-22 (frame models) or 0-12
+    j0 = 0
+    if model_id == 6 or model_id == 8:
+        j0 = 13
+    else:
         n_in = min(n_in, 13)
     x = x0.copy()
     for j in range(n):
@@ -137,12 +141,12 @@ def _rk4_one(
     for i in range(n_steps - 1):
         t = t0 + i * dt
         if 0 < i < n_steps - 2:
-            for j in range(n_in):
+            for j in range(j0, n_in):
                 um[j] = (
                     9.0 * (U[i, j] + U[i + 1, j]) - U[i - 1, j] - U[i + 2, j]
                 ) / 16.0
         else:
-            for j in range(n_in):
+            for j in range(j0, n_in):
                 um[j] = 0.5 * (U[i, j] + U[i + 1, j])
         rhs(model_id, t, x, U[i], p, k1)
         for j in range(n):
