@@ -176,7 +176,7 @@ def _film(item: WorkItem, exe: dict[str, Any], store: Store) -> dict[str, Any]:
         return {**hit[0], "key": key}
     from fractions import Fraction
 
-    from sloshlab.campaign.virtual_liquid import PredictedSurface
+    from sloshlab.campaign.virtual_liquid import PredictedSurface, container_azimuth
     from sloshlab.robots import fk, get_robot
     from sloshlab.sloshing import Container, motion_from_ee, predict
     from sloshlab.vision import measure_experiment
@@ -189,17 +189,18 @@ def _film(item: WorkItem, exe: dict[str, Any], store: Store) -> dict[str, Any]:
     poses = fk(robot, arr["q"], tool=_tool(item))
     t = arr["t"]
     container = Container(radius=item.radius, fill_height=item.fill_height)
-    truth = predict(motion_from_ee(t, poses), container, "multimode")
-    yaw = np.unwrap(np.arctan2(poses[:, 1, 0], poses[:, 0, 0]))
+    motion = motion_from_ee(t, poses)
+    truth = predict(motion, container, "multimode")
+    # the cameras ride on the support: the surface is rendered in the container frame,
+    # tilted or not (the prediction's direction is in its twist-free frame)
+    azimuth = container_azimuth(truth.direction, motion, poses)
     rig = default_rig(640, 360)
     # The executed motion starts at t = 0, but the measurement takes its rest plane from
     # the first frames: film the liquid at rest for _FILM_LEAD_IN_S first (the camera
     # clock is t + lead), or the rest plane is a tilted surface and every sample reads
     # |slope - that tilt| (issue 15, +10-22 % at the peak).
     lead = _FILM_LEAD_IN_S
-    surface = PredictedSurface.from_prediction(
-        t + lead, truth.eta, truth.direction - yaw, rig.radius
-    )
+    surface = PredictedSurface.from_prediction(t + lead, truth.eta, azimuth, rig.radius)
     video_dir = Path(item.out) / "videos" / item.label
     meta: dict[str, Any] = {}
     try:

@@ -3,19 +3,89 @@
 The film stage renders both support cameras over a liquid whose free-surface slopes
 follow a model prediction (the multi-mode potential-flow reference) in the container
 frame, so the vision chain is measured against a known surface.
+
+The cameras ride on the container's support (thesis §3.1.3), so the film is rendered in
+the container frame: a tilted container looks upright to them, and its liquid shows the
+tilt as a surface slope. :func:`container_azimuth` turns a prediction's direction into
+that frame.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from sloshlab.errors import ConfigError
 from sloshlab.vision.synthetic import SurfaceMotion
 
-__all__ = ["PredictedSurface"]
+if TYPE_CHECKING:
+    from sloshlab.sloshing.motion import ContainerMotion
+
+__all__ = ["PredictedSurface", "container_azimuth"]
+
+
+def container_azimuth(
+    direction: NDArray[np.float64],
+    motion: ContainerMotion,
+    tcp2world: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Direction of the highest wall point in the container (TCP) frame.
+
+    A frame model (``multimode``, ``P6D``) reports its direction as the angle in its
+    twist-free frame ``[e1, e2, a]`` (``ContainerMotion.frame``) plus the world azimuth
+    of the model axis ``x_m`` (``ContainerMotion.frame_azimuth``); upright that is the
+    world azimuth. Here the wall point's vector ``cos(phi) e1 + sin(phi) e2`` (world
+    axes) is expressed in the TCP's own ``x, y`` axes, which span the same plane
+    (perpendicular to the axis ``a``). Subtracting the TCP's yaw instead is exact only
+    upright: with a tilt whose axis turns, the twist-free frame turns against the TCP
+    about ``a`` by the swept solid angle (4.7 deg on the lab's arc tilted by 11 deg).
+
+    Parameters
+    ----------
+    direction : ndarray, shape (n,)
+        ``SloshResult.direction`` of a frame model on ``motion`` [rad] (NaN at rest).
+    motion : ContainerMotion
+        The motion it was predicted from, with its twist-free ``frame`` (as
+        :func:`~sloshlab.sloshing.motion_from_ee` builds it).
+    tcp2world : ndarray, shape (n, 4, 4)
+        The container (TCP) poses of ``motion``; their z axis is the container axis.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Azimuth about the container axis from the TCP's x axis [rad], in
+        ``(-pi, pi]``; NaN where ``direction`` is NaN.
+
+    Raises
+    ------
+    ConfigError
+        The motion has no frame, or the shapes disagree.
+    """
+    d = np.asarray(direction, dtype=np.float64)
+    T = np.asarray(tcp2world, dtype=np.float64)
+    frame = motion.frame
+    if frame is None:
+        msg = (
+            "container_azimuth: the motion has no twist-free frame (build it with "
+            "motion_from_ee from the poses)"
+        )
+        raise ConfigError(msg)
+    n = frame.shape[0]
+    if d.shape != (n,) or T.shape != (n, 4, 4):
+        msg = (
+            f"container_azimuth: direction {d.shape} and tcp2world {T.shape} must be "
+            f"({n},) and ({n}, 4, 4), the motion's {n} samples"
+        )
+        raise ConfigError(msg)
+    phi = d - motion.frame_azimuth
+    w = np.cos(phi)[:, None] * frame[:, :, 0] + np.sin(phi)[:, None] * frame[:, :, 1]
+    az = np.arctan2(
+        np.einsum("ni,ni->n", w, T[:, :3, 1]), np.einsum("ni,ni->n", w, T[:, :3, 0])
+    )
+    return np.asarray(az, dtype=np.float64)
 
 
 @dataclass(frozen=True)

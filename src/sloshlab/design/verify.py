@@ -11,6 +11,13 @@ tool, so the filmed container is the one closest to its limit (smallest
 container's own path: its frame ``tcp2world @ Translation(position)`` relative to its
 start pose, with the tool offset moved to the container.
 
+A tilted motion (``--tilt``) is filmed as it is: the cameras ride on the support, so
+the film is in the container frame and the measured height is the wall height along
+the container axis from the rest plane, as the models' ``eta``. That rest plane is the
+liquid of the first frames; it is perpendicular to the axis only if the container
+starts upright, so a start tilted by more than :data:`START_TILT_MAX_HEIGHT` of level
+height is refused (the measured peak would be off by up to ``R tan psi0``).
+
 This module only writes the campaign (plain data, ``DIR/verify/campaign.yaml`` and the
 container's EE file) and judges the numbers; the package may not import
 :mod:`sloshlab.campaign` or :mod:`sloshlab.vision` (``docs/architecture.md``), so the
@@ -26,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from sloshlab.design.optimize import DesignResult
 from sloshlab.errors import ConfigError
@@ -33,6 +41,7 @@ from sloshlab.sloshing.tray import Tray
 
 __all__ = [
     "REFERENCE_MODEL",
+    "START_TILT_MAX_HEIGHT",
     "VERIFY_MOTION",
     "filmed_container",
     "verdict",
@@ -43,6 +52,9 @@ __all__ = [
 REFERENCE_MODEL = "multimode"
 #: Name of the test motion in the verification campaign.
 VERIFY_MOTION = "optimum"
+#: Largest static height ``R tan psi0`` [m] a tilted start may show: the film's rest plane
+#: is the first frames' level liquid, the prediction's is perpendicular to the axis.
+START_TILT_MAX_HEIGHT = 1e-4
 
 
 def filmed_container(result: DesignResult) -> int:
@@ -99,7 +111,8 @@ def write_verification_campaign(
     Raises
     ------
     ConfigError
-        ``container`` out of range.
+        ``container`` out of range, or the filmed container starts tilted (its level
+        rest surface would show more than :data:`START_TILT_MAX_HEIGHT` at the wall).
     """
     from sloshlab._optional import require
     from sloshlab.design.report import _relative_pose
@@ -115,6 +128,7 @@ def write_verification_campaign(
     d.mkdir(parents=True, exist_ok=True)
     shift = np.eye(4)
     shift[:3, 3] = tc.position
+    _check_upright_start(result.tcp2world[0] @ shift, tc.name, tc.container.radius)
     ee = d / f"ee_{tc.name}.csv"
     t = result.t - result.t[0]
     # the lab's relative convention (positions in base axes from the start, rotations
@@ -247,6 +261,24 @@ def verdict(
         out["measurement_rms_mm"] = float(film["measurement_rms_m"]) * 1e3
         out["sync_error_s"] = _num(film.get("sync_error_s"))
     return out
+
+
+def _check_upright_start(pose: NDArray[np.float64], name: str, radius: float) -> None:
+    """Refuse a filmed container whose start pose is not upright (module docstring)."""
+    cos_psi = float(np.clip(pose[2, 2], -1.0, 1.0))
+    psi = math.acos(cos_psi)
+    height = radius * math.tan(psi) if cos_psi > 0 else math.inf
+    if height > START_TILT_MAX_HEIGHT:
+        msg = (
+            f"--verify: container {name} starts tilted by {math.degrees(psi):.2f} deg "
+            f"(its level liquid stands {height * 1e3:.2f} mm higher on one side of the "
+            "wall). The film measures from the liquid of its first frames, the models "
+            "from the plane perpendicular to the container axis, so the measured and "
+            f"predicted peaks would differ by up to that much (the check allows "
+            f"{START_TILT_MAX_HEIGHT * 1e3:.2f} mm): start the path with the container "
+            "upright (a tilt during the motion, --tilt, is filmed as it is)"
+        )
+        raise ConfigError(msg)
 
 
 def _num(v: Any) -> float | None:

@@ -1,0 +1,141 @@
+"""The virtual experiment of a tilted motion: the film's frame and the upright start.
+
+The cameras ride on the container's support, so the film renders the liquid in the
+container (TCP) frame. The reference for the direction of the highest wall point is
+geometry, not the code: under a quasi-static tilt the liquid is level, so the wall
+stands highest where the container axis leans, along ``-(u - (u.a) a)`` with ``u``
+world up and ``a`` the axis.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+from scipy.special import jnp_zeros
+
+from sloshlab.campaign.virtual_liquid import container_azimuth
+from sloshlab.design import DesignOptions, DesignPath, DesignResult, optimize_motion
+from sloshlab.design.verify import START_TILT_MAX_HEIGHT, write_verification_campaign
+from sloshlab.errors import ConfigError
+from sloshlab.robots import get_robot
+from sloshlab.sloshing import Container, motion_from_ee, predict
+from sloshlab.sloshing.tray import Tray, TrayContainer
+from tests.optimize.conftest import Q_START
+
+DT = 0.002
+
+
+def _smooth(u: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Quintic rest-to-rest ramp 0 -> 1 on u in [0, 1] (clipped outside)."""
+    s = np.clip(u, 0.0, 1.0)
+    return np.asarray(s**3 * (10 - 15 * s + 6 * s**2), dtype=np.float64)
+
+
+def _precessing_tilt() -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """A TCP at a fixed point: tilt to 20 deg, the tilt axis turns by 180 deg, hold.
+
+    The TCP also spins about its own axis (0.4 rad, then 0.3 rad more with the turn),
+    so its x axis is neither the model axis nor the twist-free frame's.
+    """
+    t = np.arange(0.0, 8.0 + DT / 2, DT)
+    psi = math.radians(20.0) * _smooth(t / 2.0)
+    phi = math.pi * _smooth((t - 2.0) / 4.0)
+    beta = 0.4 + 0.3 * _smooth((t - 2.0) / 4.0)
+    axis = np.column_stack([np.cos(phi), np.sin(phi), np.zeros_like(phi)])
+    rot = Rotation.from_rotvec(axis * psi[:, None]) * Rotation.from_euler(
+        "z", beta[:, None]
+    )
+    T = np.tile(np.eye(4), (t.size, 1, 1))
+    T[:, :3, :3] = rot.as_matrix()
+    T[:, :3, 3] = (0.4, 0.1, 0.6)
+    return t, T
+
+
+def _level_azimuth(T: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Highest wall point of a level liquid, azimuth in the TCP frame (geometry)."""
+    a = T[:, :3, 2]
+    up = np.array([0.0, 0.0, 1.0])
+    w = -(up - (a @ up)[:, None] * a)
+    x = np.einsum("ni,ni->n", w, T[:, :3, 0])
+    y = np.einsum("ni,ni->n", w, T[:, :3, 1])
+    return np.asarray(np.arctan2(y, x), dtype=np.float64)
+
+
+def _angle_error_deg(
+    a: NDArray[np.float64], b: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    return np.asarray(np.degrees(np.abs(np.angle(np.exp(1j * (a - b))))))
+
+
+def test_the_film_direction_is_the_level_liquid_in_the_tilted_container() -> None:
+    t, T = _precessing_tilt()
+    motion = motion_from_ee(t, T)
+    c = Container(0.035, 0.049)
+    truth = predict(motion, c, "multimode")
+    # quasi-static: held at 20 deg, the liquid is the level surface its 3 modes carry,
+    # R tan(psi) sum 2 / (xi_n^2 - 1) (xi_n: zeros of J1')
+    xi = jnp_zeros(1, 3)
+    level = c.radius * math.tan(math.radians(20.0)) * float(np.sum(2 / (xi**2 - 1)))
+    np.testing.assert_allclose(truth.eta[t > 6.5], level, rtol=0.01)
+    tilted = t > 0.5
+    expected = _level_azimuth(T)
+    got = container_azimuth(truth.direction, motion, T)
+    err = _angle_error_deg(got, expected)[tilted]
+    assert err.max() < 0.5  # measured 0.29 deg
+    # the film's former rule, the prediction's direction minus the TCP's yaw, is
+    # right only upright: here it is off by the solid angle the turning axis swept
+    yaw = np.unwrap(np.arctan2(T[:, 1, 0], T[:, 0, 0]))
+    old = _angle_error_deg(truth.direction - yaw, expected)
+    assert old[t > 7.0].min() > 5.0  # measured 9.1 deg
+
+
+def test_container_azimuth_refuses_mismatched_shapes() -> None:
+    t, T = _precessing_tilt()
+    motion = motion_from_ee(t, T)
+    with pytest.raises(ConfigError, match="samples"):
+        container_azimuth(np.zeros(3), motion, T)
+
+
+def _tilted_start_result(dq5: float) -> tuple[DesignResult, Tray]:
+    """A short wrist-yaw motion of one cup, the wrist pitched by ``dq5`` [rad]."""
+    robot = get_robot("smartsix")
+    tray = Tray(
+        (TrayContainer("cup", (0.05, 0.0, 0.0), Container(0.035, 0.049)),),
+        tool_offset=(0.0, 0.0, 0.106),
+    )
+    u = np.linspace(0.0, 1.0, 120)[:, None]
+    q = (
+        Q_START
+        + np.array([0.0, 0.0, 0.0, 0.0, dq5, 0.0])
+        + u * np.array([0.0, 0.0, 0.0, 0.0, 0.0, -0.8])
+    )
+    path = DesignPath.from_joints(robot, q, tray.flange2tcp)
+    opts = DesignOptions(
+        model="multimode",
+        check_models=(),
+        eta_lim=0.01,
+        margin=0.0002,
+        shape="trapezoidal",
+        settle=0.3,
+    )
+    return optimize_motion(path, tray, opts, baseline=False), tray
+
+
+def test_verify_refuses_a_tilted_start_and_films_an_upright_one(tmp_path: Path) -> None:
+    # 3 deg of wrist pitch: the level liquid stands R tan(3 deg) = 1.83 mm higher on one
+    # side, a rest plane the film would measure from but the models do not
+    result, tray = _tilted_start_result(math.radians(3.0))
+    pose0 = result.tcp2world[0]
+    psi0 = math.acos(pose0[2, 2])
+    assert 0.035 * math.tan(psi0) > 10 * START_TILT_MAX_HEIGHT
+    with pytest.raises(ConfigError, match=r"cup starts tilted by 3\.0\d deg"):
+        write_verification_campaign(tmp_path / "tilted", result, tray, "smartsix")
+    assert not (tmp_path / "tilted" / "campaign.yaml").exists()
+    upright, tray = _tilted_start_result(0.0)
+    camp, k = write_verification_campaign(tmp_path / "up", upright, tray, "smartsix")
+    assert camp.is_file() and k == 0
