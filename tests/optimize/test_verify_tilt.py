@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -20,7 +21,11 @@ from scipy.special import jnp_zeros
 
 from sloshlab.campaign.virtual_liquid import container_azimuth
 from sloshlab.design import DesignOptions, DesignPath, DesignResult, optimize_motion
-from sloshlab.design.verify import START_TILT_MAX_HEIGHT, write_verification_campaign
+from sloshlab.design.verify import (
+    START_TILT_MAX_HEIGHT,
+    verdict,
+    write_verification_campaign,
+)
 from sloshlab.errors import ConfigError
 from sloshlab.robots import get_robot
 from sloshlab.sloshing import Container, motion_from_ee, predict
@@ -139,3 +144,28 @@ def test_verify_refuses_a_tilted_start_and_films_an_upright_one(tmp_path: Path) 
     upright, tray = _tilted_start_result(0.0)
     camp, k = write_verification_campaign(tmp_path / "up", upright, tray, "smartsix")
     assert camp.is_file() and k == 0
+
+
+def test_the_verdict_says_when_the_simulated_arm_did_not_follow_the_optimum() -> None:
+    # the lab tray's c1 on the tilted arc: the sim's support column met link 4 and the
+    # TCP was 12.1 mm off its plan (notes, Session 3b); c3 tracked to 0.22 mm
+    result, tray = _tilted_start_result(0.0)
+    row = {"model": "multimode", "peak_pred_mm": 5.0, "status": "ok"}
+
+    def judge(execute: dict[str, float] | None) -> dict[str, Any]:
+        return verdict(
+            result,
+            tray,
+            0,
+            measured_peak=0.005,
+            measured_u=2e-4,
+            rows=[row],
+            execute=execute,
+        )
+
+    v = judge({"tracking_max_joint_rad": 7.3e-4, "tracking_max_tcp_m": 2.2e-4})
+    assert v["executed_as_planned"] is True
+    assert v["tracking_max_tcp_mm"] == pytest.approx(0.22)
+    v = judge({"tracking_max_joint_rad": 0.0486, "tracking_max_tcp_m": 0.0121})
+    assert v["executed_as_planned"] is False
+    assert "executed_as_planned" not in judge(None)

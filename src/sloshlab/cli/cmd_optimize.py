@@ -410,6 +410,11 @@ def _run(args: argparse.Namespace) -> int:
             f"mm with {opts.model}; the filmed liquid, multimode from the achieved "
             f"joints, is {'within' if v['reference_within_limit'] else 'ABOVE'} it)"
         )
+        if v.get("executed_as_planned") is False:
+            print(
+                "  the simulated arm did not follow the optimum (TCP tracking error "
+                f"{v['tracking_max_tcp_mm']:.2f} mm): the film is of another motion"
+            )
         if not v["within_limit"]:
             return 3
     return 0
@@ -550,9 +555,8 @@ def _verify(out: Any, result: Any, tray: Any, robot: str) -> dict[str, Any]:
     camp, k = write_verification_campaign(folder, result, tray, robot)
     res = run_campaign(camp, folder, progress=False, report=False, log=_LOG.info)
     rows = [r for r in res.rows if r["motion"] == VERIFY_MOTION]
-    film = next(
-        (m.get("film") for m in res.motions if m.get("motion") == VERIFY_MOTION), None
-    )
+    rec = next((m for m in res.motions if m.get("motion") == VERIFY_MOTION), {})
+    film = rec.get("film")
     if res.problems or not film or film.get("status") != "ok":
         why = "; ".join(res.problems) or (film or {}).get("reason", "no film")
         msg = f"--verify: the virtual experiment failed ({camp}): {why}"
@@ -572,6 +576,7 @@ def _verify(out: Any, result: Any, tray: Any, robot: str) -> dict[str, Any]:
         measured_u=float(m.eta_u[i]),
         rows=rows,
         film=film,
+        execute=rec.get("execute"),
     )
     v["campaign"] = str(camp)
     v["wall_s"] = time.perf_counter() - w0
@@ -619,5 +624,11 @@ def _rewrite(out: Any, summary: dict[str, Any]) -> None:
         f"joints) within eta_lim: {v['reference_within_limit']}.",
         "",
     ]
+    if v.get("tracking_max_tcp_mm") is not None:
+        lines += [
+            f"Simulated arm: TCP tracking error {v['tracking_max_tcp_mm']:.3f} mm, "
+            f"executed as planned: {v['executed_as_planned']}.",
+            "",
+        ]
     with (d / "report.md").open("a", encoding="utf-8") as f:
         f.write("\n".join(lines))

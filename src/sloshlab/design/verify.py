@@ -42,6 +42,7 @@ from sloshlab.sloshing.tray import Tray
 __all__ = [
     "REFERENCE_MODEL",
     "START_TILT_MAX_HEIGHT",
+    "TRACKING_TCP_MAX",
     "VERIFY_MOTION",
     "filmed_container",
     "verdict",
@@ -55,6 +56,9 @@ VERIFY_MOTION = "optimum"
 #: Largest static height ``R tan psi0`` [m] a tilted start may show: the film's rest plane
 #: is the first frames' level liquid, the prediction's is perpendicular to the axis.
 START_TILT_MAX_HEIGHT = 1e-4
+#: Largest TCP tracking error [m] of the simulated arm for "executed as planned": beyond
+#: it the filmed liquid is another motion's (the arm, not the optimum, is being judged).
+TRACKING_TCP_MAX = 1e-3
 
 
 def filmed_container(result: DesignResult) -> int:
@@ -182,6 +186,7 @@ def verdict(
     measured_u: float,
     rows: Sequence[Mapping[str, Any]],
     film: Mapping[str, Any] | None = None,
+    execute: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Judge the virtual experiment of one container.
 
@@ -202,6 +207,9 @@ def verdict(
         achieved joints, ``peak_measured_mm``, ``E_pct``, ``status``).
     film : mapping, optional
         The campaign's film record (``measurement_rms_m``, ``sync_error_s``, ...).
+    execute : mapping, optional
+        The campaign's execute record (``tracking_max_joint_rad``,
+        ``tracking_max_tcp_m``).
 
     Returns
     -------
@@ -212,7 +220,9 @@ def verdict(
         multimode prediction from the achieved joints, <= eta_lim), ``predicted_mm`` (the optimiser's prediction of this
         container per model), ``achieved`` (per model: the prediction from the
         simulated arm's achieved joints and its error against the measurement, E %),
-        ``measurement_rms_mm`` (measured vs rendered liquid).
+        ``measurement_rms_mm`` (measured vs rendered liquid); with ``execute``,
+        ``tracking_max_joint_rad``, ``tracking_max_tcp_mm`` and ``executed_as_planned``
+        (TCP tracking error <= :data:`TRACKING_TCP_MAX`).
 
     Raises
     ------
@@ -260,6 +270,11 @@ def verdict(
     if film is not None and film.get("measurement_rms_m") is not None:
         out["measurement_rms_mm"] = float(film["measurement_rms_m"]) * 1e3
         out["sync_error_s"] = _num(film.get("sync_error_s"))
+    if execute is not None:
+        tcp = _num(execute.get("tracking_max_tcp_m"))
+        out["tracking_max_joint_rad"] = _num(execute.get("tracking_max_joint_rad"))
+        out["tracking_max_tcp_mm"] = None if tcp is None else tcp * 1e3
+        out["executed_as_planned"] = None if tcp is None else tcp <= TRACKING_TCP_MAX
     return out
 
 
