@@ -304,6 +304,7 @@ def test_log_costs_the_stream_no_deadline(procs, joint_csv, tmp_path):
     assert rc == 0, out
     d = read_log(log)
     # the first cycles are as on time as the rest: none pays for opening the log (they were
-    # 26-50 ms late, an abort at cycle 1 with the default overrun policy)
-    assert d.lateness[:20].max() < 0.005, (d.lateness[:20], out)
+    # 26-50 ms late, an abort at cycle 1 with the default overrun policy); 15 ms, not the
+    # 2 ms period: a loaded 2-core machine delays single cycles by up to ~6 ms anyway
+    assert d.lateness[:20].max() < 0.015, (d.lateness[:20], out)
     procs.stop(drv)

@@ -97,10 +97,15 @@ def test_driver_side_launch_file(roslaunch, ros_node, robot, tmp_path, robot_nod
 
         assert rospy.get_param("/fjt_action_server/overrun") == "warn"
         assert rospy.get_param("/comau_smart_six_driver/rate_hz") == 500.0
-        time.sleep(0.1)
-        np.testing.assert_allclose(
-            states.latest().ordered(robot.joint_names), q1, rtol=0, atol=1e-3
-        )
+        # the server checked the goal on its own states; this subscriber may be behind on
+        # a loaded machine (once 0.5 s: the arm read 9 % of the way), so give it time
+        deadline = time.monotonic() + 10.0
+        while True:
+            q_now = states.latest().ordered(robot.joint_names)
+            if np.max(np.abs(q_now - q1)) < 1e-3 or time.monotonic() > deadline:
+                break
+            time.sleep(0.05)
+        np.testing.assert_allclose(q_now, q1, rtol=0, atol=1e-3)
         states.close()
     finally:
         if proc.poll() is None:
