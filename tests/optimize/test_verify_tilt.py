@@ -9,6 +9,7 @@ world up and ``a`` the axis.
 
 from __future__ import annotations
 
+import argparse
 import math
 from pathlib import Path
 from typing import Any
@@ -20,17 +21,19 @@ from scipy.spatial.transform import Rotation
 from scipy.special import jnp_zeros
 
 from sloshlab.campaign.virtual_liquid import container_azimuth
+from sloshlab.cli.cmd_optimize import _verify_container
 from sloshlab.design import DesignOptions, DesignPath, DesignResult, optimize_motion
 from sloshlab.design.verify import (
     START_TILT_MAX_HEIGHT,
+    filmed_container,
     verdict,
     write_verification_campaign,
 )
 from sloshlab.errors import ConfigError
 from sloshlab.robots import get_robot
 from sloshlab.sloshing import Container, motion_from_ee, predict
-from sloshlab.sloshing.tray import Tray, TrayContainer
-from tests.optimize.conftest import Q_START
+from sloshlab.sloshing.tray import Tray, TrayContainer, load_tray
+from tests.optimize.conftest import Q_START, run_optimize
 
 DT = 0.002
 
@@ -106,13 +109,18 @@ def test_container_azimuth_refuses_mismatched_shapes() -> None:
         container_azimuth(np.zeros(3), motion, T)
 
 
-def _tilted_start_result(dq5: float) -> tuple[DesignResult, Tray]:
-    """A short wrist-yaw motion of one cup, the wrist pitched by ``dq5`` [rad]."""
+def _tilted_start_result(
+    dq5: float, *, centre_cup: bool = False
+) -> tuple[DesignResult, Tray]:
+    """A short wrist-yaw motion of one cup (and a centred one), the wrist pitched by
+    ``dq5`` [rad]."""
     robot = get_robot("smartsix")
-    tray = Tray(
-        (TrayContainer("cup", (0.05, 0.0, 0.0), Container(0.035, 0.049)),),
-        tool_offset=(0.0, 0.0, 0.106),
-    )
+    cups = [TrayContainer("cup", (0.05, 0.0, 0.0), Container(0.035, 0.049))]
+    if centre_cup:
+        cups.insert(
+            0, TrayContainer("centre", (0.0, 0.0, 0.0), Container(0.035, 0.049))
+        )
+    tray = Tray(tuple(cups), tool_offset=(0.0, 0.0, 0.106))
     u = np.linspace(0.0, 1.0, 120)[:, None]
     q = (
         Q_START
@@ -169,3 +177,36 @@ def test_the_verdict_says_when_the_simulated_arm_did_not_follow_the_optimum() ->
     v = judge({"tracking_max_joint_rad": 0.0486, "tracking_max_tcp_m": 0.0121})
     assert v["executed_as_planned"] is False
     assert "executed_as_planned" not in judge(None)
+
+
+LAB_TRAY = Path(__file__).resolve().parents[2] / "examples" / "trays" / "lab_2025.yaml"
+FAMILY = ["--family", "translrotdec", "theta=45", "d=0.1", "ty=0.2", "duration=1.0"]
+
+
+def test_verify_container_names_a_container_of_the_tray(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    base = [*FAMILY, "--tray", str(LAB_TRAY), "--eta-lim-mm", "15"]
+    code, summary = run_optimize(
+        [*base, "--verify", "--verify-container", "c9"], tmp_path / "a"
+    )
+    err = capsys.readouterr().err
+    assert code == 1 and not summary
+    assert "no container 'c9'" in err and "c1, c2, c3, c4" in err
+    code, _ = run_optimize([*base, "--verify-container", "c1"], tmp_path / "b")
+    assert code == 1 and "add --verify" in capsys.readouterr().err
+    tray = load_tray(LAB_TRAY)
+    args = argparse.Namespace(verify=True, verify_container="c3")
+    assert _verify_container(args, tray) == 2
+
+
+def test_the_verdict_says_when_the_filmed_container_was_chosen() -> None:
+    result, tray = _tilted_start_result(0.0, centre_cup=True)
+    worst = filmed_container(result)
+    assert tray.containers[worst].name == "cup"  # off-centre: it sloshes more
+    row = {"model": "multimode", "peak_pred_mm": 5.0, "status": "ok"}
+    for k, start in ((worst, "closest"), (1 - worst, "chosen")):
+        v = verdict(result, tray, k, measured_peak=0.005, measured_u=2e-4, rows=[row])
+        assert v["container"] == tray.containers[k].name
+        assert v["filmed"].startswith(start)
+    assert v["filmed"].endswith("the closest to its limit is cup")

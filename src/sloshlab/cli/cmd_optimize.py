@@ -49,9 +49,9 @@ default model is multimode.
 the same flags and cluster as `sloshlab run`, with the same rows as serial.
 
 --verify runs the virtual experiment: DIR/verify/campaign.yaml (written here) through
-the campaign's sim backend: the container closest to its limit, executed on the
-simulated arm through the streamer, filmed by both synthetic cameras over the
-multimode liquid and measured; summary.json gets "verification" (measured peak +-
+the campaign's sim backend: the container closest to its limit (or
+--verify-container NAME), executed on the simulated arm through the streamer,
+filmed by both synthetic cameras over the multimode liquid and measured; summary.json gets "verification" (measured peak +-
 eta_u vs eta_lim and vs the prediction), and the exit status is 3 when the measured
 peak is above eta_lim. `sloshlab run DIR/verify/campaign.yaml` repeats it.
 
@@ -268,6 +268,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         action="store_true",
         help="virtual experiment: execute on the simulated arm, film, measure",
     )
+    p.add_argument(
+        "--verify-container",
+        default=None,
+        metavar="NAME",
+        help="with --verify: the container to film (default: the one closest to its "
+        "limit)",
+    )
     p.set_defaults(func=_run)
 
 
@@ -349,6 +356,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         msg = f"--workers must be >= 1, got {args.workers}"
         raise ConfigError(msg)
+    filmed = _verify_container(args, tray)
     if args.family is not None:
         if args.joints:
             msg = "--joints reads a joint file; a --family path is an EE motion"
@@ -391,7 +399,7 @@ def _run(args: argparse.Namespace) -> int:
         summary["robustness_sweep"]["executor"] = _executor_name(args)
         summary["robustness_sweep"]["wall_s"] = sweep_wall
     if args.verify:
-        summary["verification"] = _verify(out, result, tray, args.robot)
+        summary["verification"] = _verify(out, result, tray, args.robot, filmed)
     if sweep is not None or args.verify:
         _rewrite(out, summary)
     print(
@@ -534,7 +542,28 @@ def _sweep(
                 cluster.close()
 
 
-def _verify(out: Any, result: Any, tray: Any, robot: str) -> dict[str, Any]:
+def _verify_container(args: argparse.Namespace, tray: Any) -> int | None:
+    """``--verify-container NAME``: its index in the tray (None: the default)."""
+    from sloshlab.errors import ConfigError
+
+    if args.verify_container is None:
+        return None
+    if not args.verify:
+        msg = "--verify-container picks the container --verify films; add --verify"
+        raise ConfigError(msg)
+    names = [c.name for c in tray.containers]
+    if args.verify_container not in names:
+        msg = (
+            f"--verify-container: no container {args.verify_container!r} in the tray "
+            f"(it has {', '.join(names)})"
+        )
+        raise ConfigError(msg)
+    return names.index(args.verify_container)
+
+
+def _verify(
+    out: Any, result: Any, tray: Any, robot: str, container: int | None = None
+) -> dict[str, Any]:
     """Run the virtual experiment (campaign, sim backend, film) and judge it."""
     import time
     from pathlib import Path
@@ -552,7 +581,9 @@ def _verify(out: Any, result: Any, tray: Any, robot: str) -> dict[str, Any]:
 
     w0, c0 = time.perf_counter(), time.process_time()
     folder = Path(out) / "verify"
-    camp, k = write_verification_campaign(folder, result, tray, robot)
+    camp, k = write_verification_campaign(
+        folder, result, tray, robot, container=container
+    )
     res = run_campaign(camp, folder, progress=False, report=False, log=_LOG.info)
     rows = [r for r in res.rows if r["motion"] == VERIFY_MOTION]
     rec = next((m for m in res.motions if m.get("motion") == VERIFY_MOTION), {})

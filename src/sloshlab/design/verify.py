@@ -249,10 +249,17 @@ def verdict(
         }
         for r in rows
     }
+    worst = filmed_container(result)
+    filmed = (
+        f"closest to its limit under {REFERENCE_MODEL} (the renderer films one "
+        "container)"
+        if container == worst
+        else f"chosen (--verify-container); the closest to its limit is "
+        f"{tray.containers[worst].name}"
+    )
     out: dict[str, Any] = {
         "container": tc.name,
-        "filmed": f"closest to its limit under {REFERENCE_MODEL} (the renderer "
-        "films one container)",
+        "filmed": filmed,
         "eta_lim_mm": lim * 1e3,
         "measured_peak_mm": measured_peak * 1e3,
         "eta_u_mm": measured_u * 1e3,
