@@ -51,8 +51,9 @@ the same flags and cluster as `sloshlab run`, with the same rows as serial.
 --verify runs the virtual experiment: DIR/verify/campaign.yaml (written here) through
 the campaign's sim backend: the container closest to its limit (or
 --verify-container NAME), executed on the simulated arm through the streamer,
-filmed by both synthetic cameras over the multimode liquid and measured; summary.json gets "verification" (measured peak +-
-eta_u vs eta_lim and vs the prediction), and the exit status is 3 when the measured
+filmed by both synthetic cameras over the multimode liquid and measured;
+summary.json gets "verification" (measured peak +- eta_u vs eta_lim and vs the
+prediction, the arm's tracking error), and the exit status is 3 when the measured
 peak is above eta_lim. `sloshlab run DIR/verify/campaign.yaml` repeats it.
 
 Example:
