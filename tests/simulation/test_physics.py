@@ -85,6 +85,24 @@ def test_support_hitting_the_forearm_is_reported():
     assert frozenset(("link_4", "support")) in pairs
 
 
+#: Start of the lab's 2025 arc (first row of TO_arc_0.015eta_lim_4containers_180_deg.csv).
+LAB_ARC_START = np.array([1.9191434, -0.329823, -2.0862852, 0.0, -1.7564623, 1.8224493])
+
+
+@pytest.mark.parametrize("sx, sy", [(1, 1), (-1, 1), (-1, -1), (1, -1)])
+def test_support_of_an_outer_tray_container_reaches_the_flange(sx, sy):
+    # The lab's 2025 tray: cups 81.3 mm off the flange axis in x and y, 106 mm above it.
+    # The support's column runs from the tray's underside to the flange; one straight down
+    # the container axis stood 115 mm off the flange axis and sat in link 4 at the arc's
+    # start (issue 13's verify of c1: the arm was pushed 12 mm off its plan).
+    offset = np.array([sx * 0.0813, sy * 0.0813, 0.106])
+    with RobotSimulator("smartsix", tool=Tool.from_offset(offset)) as sim:
+        sim.set_joints(LAB_ARC_START)
+        assert sim.contacts() == []
+        sim.set_joints(np.zeros(6))
+        assert sim.contacts() == []
+
+
 def test_arm_self_collision_and_floor_are_reported():
     # Upper arm 150 deg forward, elbow folded to -168 deg: the forearm dives into the floor
     # and the wrist comes back into the turret. Only the pairs overlapping at q = 0 (the

@@ -634,7 +634,15 @@ def build_description(
 def _support_links(s: ContainerSupport, T_tool: NDArray[np.float64]) -> list[Link]:
     R, t = s.container_radius, s.tray_thickness
     wall_r = R + s.wall_thickness
-    tool_len = float(np.linalg.norm(T_tool[:3, 3]))
+    # the column joins the tray's underside to the flange: for a container off the flange
+    # axis (a tray's outer cup) a column straight down the container axis ran beside the
+    # wrist and into link 4 (issue 13's verify on c1/c2 of the lab's tray)
+    flange_in_tcp = -T_tool[:3, :3].T @ T_tool[:3, 3]
+    column_top = np.array([0.0, 0.0, -t])
+    column_vec = flange_in_tcp - column_top
+    column_len = float(np.linalg.norm(column_vec))
+    if column_len < 0.002:  # a flange at the tray: a stub along the axis
+        column_vec, column_len = np.array([0.0, 0.0, -0.002]), 0.002
     container_geoms = (
         Geom(
             "cylinder",
@@ -655,7 +663,6 @@ def _support_links(s: ContainerSupport, T_tool: NDArray[np.float64]) -> list[Lin
             s.liquid_mass,
         ),
     )
-    column_len = max(tool_len - t, 0.002)
     support_geoms: list[Geom] = [
         Geom(
             "cylinder",
@@ -667,7 +674,7 @@ def _support_links(s: ContainerSupport, T_tool: NDArray[np.float64]) -> list[Lin
         ),
         Geom(
             "cylinder",
-            _transform((0, 0, -(max(tool_len, t + 0.002) + t) / 2)),
+            _transform(column_top + column_vec / 2, _rot_z_to(column_vec)),
             (s.column_radius, column_len),
             _SUPPORT,
             True,
