@@ -96,10 +96,12 @@ def test_the_film_direction_is_the_level_liquid_in_the_tilted_container() -> Non
     err = _angle_error_deg(got, expected)[tilted]
     assert err.max() < 0.5  # measured 0.29 deg
     # the film's former rule, the prediction's direction minus the TCP's yaw, is
-    # right only upright: here it is off by the solid angle the turning axis swept
+    # right only upright: held at 20 deg after the precession it is off by 1.7 deg (the
+    # world azimuth is a projection, the TCP's yaw not its turn about the axis); on the
+    # frame angle SloshResult.direction carried before the review it was off by 9.1 deg
     yaw = np.unwrap(np.arctan2(T[:, 1, 0], T[:, 0, 0]))
     old = _angle_error_deg(truth.direction - yaw, expected)
-    assert old[t > 7.0].min() > 5.0  # measured 9.1 deg
+    assert old[t > 7.0].min() > 1.0  # measured 1.74 deg
 
 
 def test_container_azimuth_refuses_mismatched_shapes() -> None:

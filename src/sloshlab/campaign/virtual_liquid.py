@@ -34,22 +34,20 @@ def container_azimuth(
 ) -> NDArray[np.float64]:
     """Direction of the highest wall point in the container (TCP) frame.
 
-    A frame model (``multimode``, ``P6D``) reports its direction as the angle in its
-    twist-free frame ``[e1, e2, a]`` (``ContainerMotion.frame``) plus the world azimuth
-    of the model axis ``x_m`` (``ContainerMotion.frame_azimuth``); upright that is the
-    world azimuth. Here the wall point's vector ``cos(phi) e1 + sin(phi) e2`` (world
-    axes) is expressed in the TCP's own ``x, y`` axes, which span the same plane
-    (perpendicular to the axis ``a``). Subtracting the TCP's yaw instead is exact only
-    upright: with a tilt whose axis turns, the twist-free frame turns against the TCP
-    about ``a`` by the swept solid angle (4.7 deg on the lab's arc tilted by 11 deg).
+    ``SloshResult.direction`` is the world azimuth of the crest's direction from the
+    container axis (projected on the world x-y plane when the container is tilted). The
+    crest's vector ``w`` is the unit vector perpendicular to the axis ``a`` whose
+    projection has that azimuth: ``w ~ (cos d, sin d, -(a_x cos d + a_y sin d)/a_z)``.
+    Here it is expressed in the TCP's own ``x, y`` axes. Subtracting the TCP's yaw
+    instead is exact only upright: with a tilt whose axis turns, the TCP turns about
+    ``a`` against the world azimuth (4.7 deg on the lab's arc tilted by 11 deg).
 
     Parameters
     ----------
     direction : ndarray, shape (n,)
-        ``SloshResult.direction`` of a frame model on ``motion`` [rad] (NaN at rest).
+        ``SloshResult.direction`` on ``motion`` [rad] (NaN at rest).
     motion : ContainerMotion
-        The motion it was predicted from, with its twist-free ``frame`` (as
-        :func:`~sloshlab.sloshing.motion_from_ee` builds it).
+        The motion it was predicted from (its sample count is checked).
     tcp2world : ndarray, shape (n, 4, 4)
         The container (TCP) poses of ``motion``; their z axis is the container axis.
 
@@ -62,26 +60,28 @@ def container_azimuth(
     Raises
     ------
     ConfigError
-        The motion has no frame, or the shapes disagree.
+        The shapes disagree, or a container axis is not above the horizontal.
     """
     d = np.asarray(direction, dtype=np.float64)
     T = np.asarray(tcp2world, dtype=np.float64)
-    frame = motion.frame
-    if frame is None:
-        msg = (
-            "container_azimuth: the motion has no twist-free frame (build it with "
-            "motion_from_ee from the poses)"
-        )
-        raise ConfigError(msg)
-    n = frame.shape[0]
+    n = motion.n_steps
     if d.shape != (n,) or T.shape != (n, 4, 4):
         msg = (
             f"container_azimuth: direction {d.shape} and tcp2world {T.shape} must be "
             f"({n},) and ({n}, 4, 4), the motion's {n} samples"
         )
         raise ConfigError(msg)
-    phi = d - motion.frame_azimuth
-    w = np.cos(phi)[:, None] * frame[:, :, 0] + np.sin(phi)[:, None] * frame[:, :, 1]
+    a = T[:, :3, 2]
+    if np.any(a[:, 2] <= 1e-6):
+        k = int(np.argmax(a[:, 2] <= 1e-6))
+        msg = (
+            f"container_azimuth: the container axis at sample {k} is not above the "
+            f"horizontal (a_z = {a[k, 2]:.3g}); the crest's world azimuth does not "
+            "define its direction there"
+        )
+        raise ConfigError(msg)
+    c, s_ = np.cos(d), np.sin(d)
+    w = np.stack([c, s_, -(a[:, 0] * c + a[:, 1] * s_) / a[:, 2]], axis=1)
     az = np.arctan2(
         np.einsum("ni,ni->n", w, T[:, :3, 1]), np.einsum("ni,ni->n", w, T[:, :3, 0])
     )

@@ -218,7 +218,9 @@ class SloshResult:
         Sloshing height at the wall [m] (>= 0; NaN after a failure with
         ``ignore_errors=True``).
     direction : ndarray, shape (n_steps,)
-        World azimuth of the highest wall point [rad]; NaN where the surface is flat.
+        World azimuth of the highest wall point [rad] (of its direction from the
+        container axis, projected on the world x-y plane when the container is
+        tilted); NaN where the surface is flat.
     states : ndarray, shape (n_steps, n_states)
         Model states (see ``state_names``).
     state_names : tuple of str
@@ -394,6 +396,25 @@ def _warn_tilt(model: str, spec: _Spec, motions: Sequence[ContainerMotion]) -> N
             "multimode or P6D"
         )
         warnings.warn(msg, UserWarning, stacklevel=4)
+
+
+def _world_direction(
+    direction: NDArray[np.float64], motion: ContainerMotion
+) -> NDArray[np.float64]:
+    """Turn a frame model's crest azimuth into the world azimuth.
+
+    multimode and P6D give the crest's angle ``phi`` in the twist-free frame
+    ``[e1, e2, a]``, which after a turning tilt has turned about ``a`` against the
+    model axes by the swept solid angle: ``phi + frame_azimuth`` is then not the world
+    azimuth (off by 4.8-6.1 deg once upright again, review of issue 13). The crest's
+    world direction is ``cos phi e1 + sin phi e2``.
+    """
+    if motion.frame is None:
+        return direction
+    phi = direction - motion.frame_azimuth
+    e1, e2 = motion.frame[:, :, 0], motion.frame[:, :, 1]
+    w = np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2
+    return np.asarray(np.arctan2(w[:, 1], w[:, 0]), dtype=np.float64)
 
 
 def _broadcast(
@@ -666,6 +687,8 @@ def predict_batch(
                     m.frame_azimuth,
                     height,
                 )
+        if spec.rhs in _TILT_GENERAL:
+            direction = _world_direction(direction, m)
         results.append(
             SloshResult(
                 t=m.t,
