@@ -57,6 +57,10 @@ def main() -> None:
     ap.add_argument("--ocp-knots", type=int, default=20)
     ap.add_argument("--ocp-iterations", type=int, default=250)
     ap.add_argument("--ocp-warm-fir", action="store_true")
+    ap.add_argument("--restarts", type=int, default=1, help="COBYLA restarts (1)")
+    ap.add_argument(
+        "--tilt-knots", type=int, default=0, help="k(s) coefficients (0: constant)"
+    )
     ap.add_argument("--profile", action="store_true", help="print a cProfile summary")
     ap.add_argument(
         "--tilt",
@@ -82,6 +86,8 @@ def main() -> None:
         ocp_knots=args.ocp_knots,
         ocp_iterations=args.ocp_iterations,
         ocp_warm_fir=args.ocp_warm_fir,
+        ocp_restarts=args.restarts,
+        tilt_knots=args.tilt_knots,
         tilt=args.tilt,
         tilt_smoothing=args.tilt_smoothing_s,
         model=args.model or ("multimode" if args.tilt is not None else "NL2"),

@@ -28,7 +28,7 @@ def test_lab_arc_with_tilt_is_pinned_and_holds_from_the_written_joints(
 ) -> None:
     """Spline law, half compensation, multimode optimised, P6D in the constraint.
 
-    Measured 2.016 s (no tilt, the same models and law: 2.17 s; the knot law
+    Measured 2.010 s (no tilt, the same models and law: 2.17 s; the knot law
     without tilt under NL2 + multimode: 2.020 s); the lab's motion is 1.842 s and
     exceeds 15 mm under multimode and breaks q1's a_max by 1.13x.
     """
@@ -56,7 +56,9 @@ def test_lab_arc_with_tilt_is_pinned_and_holds_from_the_written_joints(
     assert code == 0
     assert s["model"] == "multimode" and s["check_models"] == ["P6D"]
     dur = s["duration_s"]
-    assert dur <= 2.04  # the pin (measured 2.016 s); the target 1.564 s is missed
+    # the pin: measured 2.010 s (session 3c; 2.016 s before the smoothed-knot-law
+    # warm starts) + 1 %; the target 1.564 s is missed
+    assert dur <= 2.03
     assert dur >= s["rigid_body_bound_s"]  # 1.474 s without tilt
     tl = s["tilt"]
     assert tl["factor"] == 0.5 and 3.0 < tl["max_tilt_deg"] < 25.0

@@ -162,6 +162,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         "translation and ends as long after it, both counted in the duration",
     )
     p.add_argument(
+        "--tilt-knots",
+        type=int,
+        default=0,
+        help="--tilt FACTOR with --shape spline: 0 (default) keeps the factor "
+        "constant; N >= 2 makes it a function of the progress k(s), a cubic "
+        "B-spline with N coefficients in [0, 1], variables of the optimisation "
+        "started at FACTOR",
+    )
+    p.add_argument(
         "--law-smoothing-s",
         type=float,
         default=0.0,
@@ -204,6 +213,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         type=int,
         default=250,
         help="--shape ocp: model calls of COBYLA (250)",
+    )
+    p.add_argument(
+        "--restarts",
+        type=int,
+        default=1,
+        help="--shape ocp/spline: COBYLA restarts from the shortest feasible point, "
+        "each with 0.3 times the previous trust radius and its own "
+        "--ocp-iterations budget (1; on the lab's arc with --tilt 0.5, 3 restarts "
+        "cost ~1.6x the CPU)",
+    )
+    p.add_argument(
+        "--spline-weights",
+        type=int,
+        default=10,
+        help="--shape spline: free coefficient weights of the law (10)",
     )
     p.add_argument(
         "--ocp-warm-fir",
@@ -347,6 +371,9 @@ def _run(args: argparse.Namespace) -> int:
         tilt_smoothing=args.tilt_smoothing_s,
         law_smoothing=args.law_smoothing_s,
         tilt_free=tilt_free,
+        tilt_knots=args.tilt_knots,
+        ocp_restarts=args.restarts,
+        spline_weights=args.spline_weights,
     )
     if (args.path is None) == (args.family is None):
         msg = "give the path file or --family NAME KEY=VALUE ..., one of the two"

@@ -69,6 +69,10 @@ __all__ = [
 _S_EPS = 1e-12
 
 #: Law shapes of :class:`DesignOptions`.
+#: Widths [s] of the moving averages applied to the rigid-body knot law for the
+#: spline law's warm starts (``shape="spline"``).
+SPLINE_WARM_SMOOTHING = (0.05, 0.1)
+
 SHAPES = ("optimise", "trapezoidal", "fixed", "freeform", "ocp", "spline")
 
 
@@ -392,6 +396,12 @@ class DesignOptions:
     tilt_free : bool
         ``shape="spline"`` with ``tilt``: the compensation factor is one more
         variable of the optimisation, in [0, 1], started from ``tilt``.
+    tilt_knots : int
+        ``shape="spline"`` with ``tilt``: 0 (default) for a constant factor; ``n
+        >= 2`` for a progress-varying factor ``k(s)``, a clamped cubic B-spline of
+        the progress with ``n`` coefficients in [0, 1] that are variables of the
+        optimisation, started from ``tilt`` (:attr:`SplineLaw.tilt_profile`). The
+        reported rigid-body bound with tilt keeps the constant ``tilt``.
     tilt_smoothing : float
         Width of each of the two centred moving averages applied to the
         compensation acceleration [s] (C1 acceleration, continuous orientation and
@@ -439,6 +449,7 @@ class DesignOptions:
     tilt_free: bool = False
     tilt_pivot: str = "pendulum"
     spline_weights: int = 10
+    tilt_knots: int = 0
 
     def __post_init__(self) -> None:
         for m in (self.model, *self.check_models):
@@ -509,6 +520,17 @@ class DesignOptions:
             msg = (
                 "tilt_pivot must be 'pendulum', 'flange' or 'wrist', got "
                 f"{self.tilt_pivot!r}"
+            )
+            raise ConfigError(msg)
+        if self.tilt_knots and (
+            self.tilt is None
+            or self.shape != "spline"
+            or self.tilt_free
+            or self.tilt_knots < 2
+        ):
+            msg = (
+                "tilt_knots needs >= 2 knots, a tilt (its start factor), "
+                f"shape='spline' and no tilt_free, got {self.tilt_knots!r}"
             )
             raise ConfigError(msg)
         if self.tilt_free and (self.tilt is None or self.shape != "spline"):
@@ -700,6 +722,17 @@ def _realise(
         ],
         dtype=np.float64,
     )
+    if any(getattr(c, "tilt_profile", None) is not None for c in cands):
+        # progress-varying factor k(s) per sample (the law's tilt_profile)
+        factors = np.array(
+            [
+                c.tilt_factors(S[i])  # type: ignore[union-attr]
+                if getattr(c, "tilt_profile", None) is not None
+                else np.full(S.shape[1], factors[i, 0])
+                for i, c in enumerate(cands)
+            ],
+            dtype=np.float64,
+        )
     pivot = None
     if opts.tilt_pivot in ("wrist", "flange"):
         from sloshlab.frames import invert_transforms
@@ -1094,7 +1127,11 @@ def optimize_motion(
             best = fir
     elif opts.shape == "spline":
         from sloshlab.design.ocp import rigid_body_bound as _rigid
-        from sloshlab.design.spline import spline_from_law, spline_optimize
+        from sloshlab.design.spline import (
+            spline_from_law,
+            spline_from_progress,
+            spline_optimize,
+        )
 
         bound_law = _rigid(path, opts, n_knots=max(opts.ocp_knots, 20))
         rigid = bound_law.duration(opts.dt)
@@ -1103,6 +1140,15 @@ def optimize_motion(
         warm_sp = [
             SplineLaw(bound_law.total, (1.0,) * nw),
             spline_from_law(bound_law, opts.dt, nw),
+            # the knot law starts at full acceleration: smoothed, a spline can follow
+            *(
+                spline_from_progress(
+                    _smoothed_law(bound_law.profile(opts.dt), opts.dt, w)[0],
+                    opts.dt,
+                    nw,
+                )
+                for w in SPLINE_WARM_SMOOTHING
+            ),
         ]
 
         def evaluate_sp_kin(laws: Sequence[SplineLaw]) -> list[Evaluation]:
@@ -1112,7 +1158,9 @@ def optimize_motion(
             return evaluate_candidates(path, tray, laws, opts)
 
         # the smooth law's own bound (joint limits alone, the tilt included)
-        bound_sp = spline_optimize(path, evaluate_sp_kin, opts, lim, warm_sp, counter)
+        bound_sp = spline_optimize(
+            path, evaluate_sp_kin, replace(opts, tilt_knots=0), lim, warm_sp, counter
+        )
         if opts.tilt is not None:
             rigid_tilt = bound_sp[1].duration
         best = spline_optimize(
@@ -1196,6 +1244,7 @@ def optimize_motion(
                     exp_filter=False,
                     tilt=None,
                     tilt_free=False,
+                    tilt_knots=0,
                     law_smoothing=0.0,
                 ),
                 (0.5, 0.5),

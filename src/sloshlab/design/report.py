@@ -239,7 +239,12 @@ def write_outputs(
         k_opt = getattr(cand, "tilt_factor", None)
         summary["tilt"] = {
             "factor": opts.tilt if k_opt is None else k_opt,
-            "factor_optimised": opts.tilt_free,
+            "factor_optimised": opts.tilt_free or opts.tilt_knots > 0,
+            # k(s): cubic B-spline coefficients over the progress (--tilt-knots);
+            # then "factor" is its start value
+            "factor_profile": None
+            if (prof := getattr(cand, "tilt_profile", None)) is None
+            else [float(x) for x in prof],
             "smoothing_s": opts.tilt_smoothing,
             "compensation_point_tray_m": [float(x) for x in compensation_point(tray)],
             "max_tilt_deg": None

@@ -18,9 +18,13 @@ Optimisation
 The variables are ``log T`` and the log weights; the objective is ``T``; the
 constraints are the sampled joint-limit margin and the sloshing margins of every
 constraint model, as logarithms (:func:`constraint_margins`), from the batched
-evaluation. Solver: COBYLA (scipy), as for the knot law, from the best of two warm
-starts (uniform weights; the rigid-body law's progress at the Greville abscissae), each
-scaled in ``T`` to the feasibility boundary.
+evaluation. Solver: COBYLA (scipy), as for the knot law, from the best of the warm
+starts (uniform weights; the rigid-body knot law's progress at the Greville
+abscissae, raw and smoothed by two moving averages of 0.05 s and 0.1 s), each scaled
+in ``T`` to the feasibility boundary. The raw knot law starts at full acceleration;
+a rest-to-rest spline through it must catch up and doubles ``s_ddot`` near the start
+(the scaled fit is ~2.07 s on the lab's arc, the knot law 1.474 s); through the
+smoothed law it does not (1.57 s with 40 weights, no tilt).
 """
 
 from __future__ import annotations
@@ -42,7 +46,13 @@ if TYPE_CHECKING:
     from sloshlab.design.ocp import KnotLaw
     from sloshlab.design.optimize import DesignOptions, DesignPath, Evaluation, _Counter
 
-__all__ = ["SplineLaw", "constraint_margins", "spline_from_law", "spline_optimize"]
+__all__ = [
+    "SplineLaw",
+    "constraint_margins",
+    "spline_from_law",
+    "spline_from_progress",
+    "spline_optimize",
+]
 
 log = logging.getLogger(__name__)
 
@@ -63,11 +73,17 @@ class SplineLaw:
     tilt_factor : float or None
         Tilt compensation factor of this law (``DesignOptions.tilt_free``); None:
         the options' ``tilt``.
+    tilt_profile : tuple of float or None
+        Progress-varying tilt factor ``k(s)`` (``DesignOptions.tilt_knots``): the
+        coefficients, each in [0, 1], of a clamped cubic B-spline of the progress
+        ``s`` with uniform knots (so ``k(s)`` stays in [0, 1] and is C2); None: the
+        constant ``tilt_factor``.
     """
 
     total_time: float
     weights: tuple[float, ...]
     tilt_factor: float | None = None
+    tilt_profile: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.total_time) and self.total_time > 0):
@@ -79,6 +95,35 @@ class SplineLaw:
                 f"spline law weights must be positive and finite, got {self.weights!r}"
             )
             raise ConfigError(msg)
+        if self.tilt_profile is not None:
+            k = np.asarray(self.tilt_profile, dtype=np.float64)
+            if k.ndim != 1 or k.size < 2 or not bool(((k >= 0) & (k <= 1)).all()):
+                msg = (
+                    "spline law tilt_profile needs >= 2 values in [0, 1], got "
+                    f"{self.tilt_profile!r}"
+                )
+                raise ConfigError(msg)
+
+    def tilt_factors(self, s: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Tilt factor ``k(s)`` at the progress values ``s`` (clipped to [0, 1]) [-].
+
+        Raises
+        ------
+        ConfigError
+            The law has no ``tilt_profile``.
+        """
+        if self.tilt_profile is None:
+            msg = "spline law has no tilt_profile"
+            raise ConfigError(msg)
+        from scipy.interpolate import BSpline
+
+        c = np.asarray(self.tilt_profile, dtype=np.float64)
+        deg = min(3, c.size - 1)
+        knots = np.concatenate(
+            [np.zeros(deg), np.linspace(0.0, 1.0, c.size - deg + 1), np.ones(deg)]
+        )
+        k = BSpline(knots, c, deg)(np.clip(s, 0.0, 1.0))
+        return np.clip(np.asarray(k, dtype=np.float64), 0.0, 1.0)
 
     # the FIR attributes read by the report (a spline law has no FIR stages)
     @property
@@ -129,7 +174,10 @@ class SplineLaw:
     def scaled(self, lam: float) -> SplineLaw:
         """Return the law with accelerations times ``lam`` (duration / sqrt(lam))."""
         return SplineLaw(
-            self.total_time / math.sqrt(lam), self.weights, self.tilt_factor
+            self.total_time / math.sqrt(lam),
+            self.weights,
+            self.tilt_factor,
+            self.tilt_profile,
         )
 
     def profile(
@@ -156,7 +204,29 @@ class SplineLaw:
 
 def spline_from_law(law: KnotLaw | SplineLaw, dt: float, n_weights: int) -> SplineLaw:
     """Spline law through another law's progress at the Greville abscissae."""
-    s, _sd, _sdd = law.profile(dt)
+    return spline_from_progress(law.profile(dt)[0], dt, n_weights)
+
+
+def spline_from_progress(
+    s: NDArray[np.float64], dt: float, n_weights: int
+) -> SplineLaw:
+    """Spline law through sampled progress at the Greville abscissae.
+
+    Parameters
+    ----------
+    s : ndarray, shape (n,)
+        Progress from 0 to 1, sampled at ``dt`` from rest to rest [-].
+    dt : float
+        Sample period [s].
+    n_weights : int
+        Number of weights of the spline law.
+
+    Returns
+    -------
+    SplineLaw
+        Duration ``(n - 1) dt``; its coefficients are ``s`` at the Greville
+        abscissae (made non-decreasing).
+    """
     T = (s.shape[0] - 1) * dt
     n_coef = n_weights + 7
     n_inner = n_coef - DEGREE - 1
@@ -248,13 +318,16 @@ def spline_optimize(
     cache: dict[bytes, NDArray[np.float64]] = {}
 
     free = opts.tilt_free and opts.tilt is not None
+    nk = opts.tilt_knots if opts.tilt is not None else 0
     nw = len(best[0].weights)
 
     def law_of(x: NDArray[np.float64]) -> SplineLaw:
+        kx = np.clip(x[1 + nw : 1 + nw + nk], 0.0, 1.0)
         return SplineLaw(
             float(math.exp(x[0])),
             tuple(float(v) for v in np.exp(x[1 : 1 + nw])),
             float(np.clip(x[-1], 0.0, 1.0)) if free else None,
+            tuple(float(v) for v in kx) if nk else None,
         )
 
     def cons(x: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -270,6 +343,12 @@ def spline_optimize(
     def x_of(law: SplineLaw) -> NDArray[np.float64]:
         w = np.asarray(law.weights, dtype=np.float64)
         x = np.concatenate([[math.log(law.total_time)], np.log(w / w.mean())])
+        if nk:
+            prof = law.tilt_profile
+            k0 = opts.tilt if opts.tilt is not None else 0.0
+            x = np.append(
+                x, prof if prof is not None and len(prof) == nk else [k0] * nk
+            )
         if free:
             k = law.tilt_factor if law.tilt_factor is not None else opts.tilt
             x = np.append(x, float(k if k is not None else 0.0))
@@ -283,6 +362,7 @@ def spline_optimize(
             method="COBYLA",
             bounds=[(start[0] - 1.5, start[0] + 0.5)]
             + [(-4.0, 4.0)] * nw
+            + [(0.0, 1.0)] * nk
             + ([(0.0, 1.0)] if free else []),
             constraints=[{"type": "ineq", "fun": cons}],
             options={
