@@ -7,12 +7,15 @@ each crop column (full-frame rows), collected in a :class:`_CameraTrack`.
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
+from sloshlab._optional import require
 from sloshlab._progress import progress_bar
 from sloshlab.errors import CalibrationError, DataFileError
 from sloshlab.vision.cameras import CameraIntrinsics, MarkerPose
@@ -22,6 +25,9 @@ from sloshlab.vision.experiment import (
     ExperimentSetup,
     container_frame,
 )
+
+if TYPE_CHECKING:
+    from sloshlab.vision.video import VideoInfo
 
 
 @dataclass
@@ -174,12 +180,14 @@ def _camera_pass(
     largest_blob: bool,
     edge: str = "threshold",
     transfer: Literal["srgb", "linear"] = "srgb",
+    info: VideoInfo | None = None,
 ) -> _CameraTrack:
     from sloshlab.vision.cameras import read_intrinsics
     from sloshlab.vision.video import iter_frames, probe_video
 
     intr = read_intrinsics(cam.intrinsics)
-    info = probe_video(cam.video)
+    # the caller's probe of this video, if it has one (each open probes the streams)
+    info = probe_video(cam.video) if info is None else info
     if (info.width, info.height) != intr.size:
         msg = (
             f"{cam.video} is {info.width}x{info.height} but its intrinsics {cam.intrinsics} "
@@ -188,20 +196,39 @@ def _camera_pass(
         raise DataFileError(msg)
     frames = iter_frames(cam.video)
     try:
-        return _camera_pass_impl(
-            cam,
-            setup,
-            thresholds_mode,
-            progress,
-            largest_blob,
-            intr,
-            info,
-            frames,
-            edge,
-            transfer,
-        )
+        with _one_opencv_thread():
+            return _camera_pass_impl(
+                cam,
+                setup,
+                thresholds_mode,
+                progress,
+                largest_blob,
+                intr,
+                info,
+                frames,
+                edge,
+                transfer,
+            )
     finally:
         frames.close()  # closes the file, also when calibration fails
+
+
+@contextlib.contextmanager
+def _one_opencv_thread() -> Iterator[None]:
+    """Run OpenCV single-threaded inside the block, then restore its thread count.
+
+    The crops are small (about 240 x 140 px at 1080p), so OpenCV's thread pool gains no
+    time on them but its workers' hand-offs cost CPU, taken from the FFmpeg frame
+    threads that decode the video meanwhile: about 0.8 ms per frame on the 2-core
+    machine of issue 15's session 3c. The results do not depend on the thread count.
+    """
+    cv2 = require("cv2", extra="vision", purpose="sloshlab.vision")
+    before = int(cv2.getNumThreads())
+    cv2.setNumThreads(1)
+    try:
+        yield
+    finally:
+        cv2.setNumThreads(before)
 
 
 def _camera_pass_impl(

@@ -194,9 +194,11 @@ def measure_experiment(
     edge = (
         "profile" if method == "model" and thresholds == "calibrated" else "threshold"
     )
-    L = _camera_pass(setup.left, setup, thresholds, progress, blob, edge, transfer)
+    L = _camera_pass(setup.left, setup, thresholds, progress, blob, edge, transfer, li)
     stage("right camera")
-    Rt = _camera_pass(setup.right, setup, thresholds, progress, blob, edge, transfer)
+    Rt = _camera_pass(
+        setup.right, setup, thresholds, progress, blob, edge, transfer, ri
+    )
     # right frames on the left clock; keep left frames inside the right's span
     tr = Rt.t + offset
     inside = (L.t >= tr[0]) & (L.t <= tr[-1])

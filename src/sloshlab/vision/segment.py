@@ -19,6 +19,7 @@ Per frame (a BGR crop around the container):
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -44,7 +45,9 @@ REFERENCE_GREY = 200.0
 PROFILE_ROWS = (3, 3)
 
 
+@functools.cache
 def _cv2() -> Any:
+    # cached: an import lookup per call cost ~0.1 ms, several calls per frame
     return require("cv2", extra="vision", purpose="sloshlab.vision.segment")
 
 
@@ -215,6 +218,11 @@ class LiquidSegmenter:
     ) -> None:
         self.step = int(step)
         self._seeds = None if seeds is None else np.asarray(seeds, bool)
+        # the span of the seed columns, half-open (empty: no seed)
+        self._span = (0, 0)
+        if self._seeds is not None and self._seeds.any():
+            idx = np.flatnonzero(self._seeds)
+            self._span = (int(idx[0]), int(idx[-1]) + 1)
         if thresholds.normalize and (reference is None or int(reference.sum()) < 10):
             msg = (
                 "lighting normalisation needs a reference region of at least 10 pixels"
@@ -296,7 +304,18 @@ class LiquidSegmenter:
         if self._ref_idx is None:
             return np.full(3, np.nan)
         px = roi.reshape(-1, 3)[self._ref_idx]
-        return np.asarray(np.median(px, axis=0), dtype=np.float64)
+        # np.median(px, axis=0), bit for bit: the mean of the two middle values (the
+        # middle one for an odd count), without np.median's per-call overhead
+        n = px.shape[0]
+        mid = n // 2
+        if n == 0:
+            return np.full(3, np.nan)
+        if n % 2:
+            part = np.partition(px, mid, axis=0)
+            return np.asarray(part[mid], dtype=np.float64)
+        part = np.partition(px, (mid - 1, mid), axis=0)
+        mean = (part[mid - 1].astype(np.float64) + part[mid]) / 2.0
+        return np.asarray(mean, dtype=np.float64)
 
     def normalized(self, roi: NDArray[np.uint8]) -> NDArray[np.uint8]:
         """Return the crop with the reference region mapped to grey (if normalising)."""
@@ -305,6 +324,17 @@ class LiquidSegmenter:
         cv2 = _cv2()
         ref = np.maximum(self.reference_color(roi), 1.0)
         return np.asarray(cv2.transform(roi, np.diag(REFERENCE_GREY / ref)))
+
+    def _normalized_cols(
+        self, roi: NDArray[np.uint8], a: int, b: int
+    ) -> NDArray[np.uint8]:
+        """:meth:`normalized` of the crop's columns ``a:b`` (the gains from the whole crop)."""
+        part = roi[:, a:b]
+        if not self.thresholds.normalize:
+            return part
+        cv2 = _cv2()
+        ref = np.maximum(self.reference_color(roi), 1.0)
+        return np.asarray(cv2.transform(part, np.diag(REFERENCE_GREY / ref)))
 
     def hsv(self, roi: NDArray[np.uint8]) -> NDArray[np.uint8]:
         """Return the lighting-normalised HSV of a crop.
@@ -329,27 +359,37 @@ class LiquidSegmenter:
     def __call__(self, roi: NDArray[np.uint8]) -> FrameEdges:
         """Segment one crop (BGR uint8) and return its upper edge."""
         cv2 = _cv2()
-        norm = self.normalized(roi)
-        hsv = self._hsv(norm)
-        m = cv2.inRange(hsv, self._lo, self._hi)
-        h, w = m.shape
+        h, w = roi.shape[:2]
         x0, y0 = self.origin
         if self._seeds is not None:
             if self._seeds.size != w:
                 msg = f"seeds has {self._seeds.size} columns, the crop {w}"
                 raise ConfigError(msg)
+            # only the seed columns' span is segmented: the colour conversions and the
+            # threshold work pixel by pixel, the closing column by column (a 5x1
+            # kernel), so the other columns cannot change the result
+            a, b = self._span
+            if a == b:
+                return FrameEdges(np.full(w, np.nan, np.float32), (np.nan, np.nan), 0)
+            norm = self._normalized_cols(roi, a, b)
+            hsv = self._hsv(norm)
+            m = cv2.inRange(hsv, self._lo, self._hi)
             if self._close is None:
                 self._close = np.ones((5, 1), np.uint8)
             mc = cv2.morphologyEx(m, cv2.MORPH_CLOSE, self._close) > 0
-            ok = self._seeds & mc[-1]
+            ok = self._seeds[a:b] & mc[-1]
             gaps = ~mc[::-1]  # from the bottom up
             first_gap = np.where(gaps.any(axis=0), gaps.argmax(axis=0), h)
-            cols = np.flatnonzero(ok)
-            rows = h - first_gap[cols]  # top row of the run connected to the bottom
-            area = int(first_gap[cols].sum())
-            if cols.size == 0:
+            local = np.flatnonzero(ok)  # columns of the span
+            rows = h - first_gap[local]  # top row of the run connected to the bottom
+            area = int(first_gap[local].sum())
+            if local.size == 0:
                 return FrameEdges(np.full(w, np.nan, np.float32), (np.nan, np.nan), 0)
+            cols = local + a
         else:
+            norm = self.normalized(roi)
+            hsv = self._hsv(norm)
+            m = cv2.inRange(hsv, self._lo, self._hi)
             n, labels, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
             if n <= 1:
                 return FrameEdges(np.full(w, np.nan, np.float32), (np.nan, np.nan), 0)
@@ -360,15 +400,16 @@ class LiquidSegmenter:
             cols = np.flatnonzero(has)
             rows = r[cols]
             area = int(stats[k, cv2.CC_STAT_AREA])
+            local = cols
         edge = np.full(w, np.nan, np.float32)
         if self._profile is not None:
-            sub = self._profile_edge(norm, rows, cols)
+            sub = self._profile_edge(norm, rows, local)
         else:
             s = hsv[..., 1]
             thr = float(self.thresholds.s_min)
             above = np.maximum(rows - 1, 0)
-            s1 = s[rows, cols].astype(np.float32)
-            s0 = s[above, cols].astype(np.float32)
+            s1 = s[rows, local].astype(np.float32)
+            s0 = s[above, local].astype(np.float32)
             den = s1 - s0
             frac = np.where(den > 0, (thr - s0) / np.where(den > 0, den, 1.0), 0.5)
             sub = above + np.clip(frac, 0.0, 1.0) * (rows - above)

@@ -7,6 +7,7 @@ seconds on the file's own timeline; nothing assumes 60 fps (GoPro "60 fps" is of
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Generator, Iterator
 from dataclasses import dataclass
 from fractions import Fraction
@@ -34,6 +35,12 @@ __all__ = [
 
 def _av() -> Any:
     return require("av", extra="vision", purpose="sloshlab.vision video access")
+
+
+@functools.cache
+def _cv2() -> Any:
+    # cached: an import lookup per frame is measurable next to a small region's work
+    return require("cv2", extra="vision", purpose="sloshlab.vision")
 
 
 def _open(path: str | Path) -> Any:
@@ -191,6 +198,8 @@ class RoiConverter:
         lut[:, 0, 1] = np.clip(np.round((k - 128.0) * 255.0 / 224.0 + 128.0), 0, 255)
         lut[:, 0, 2] = lut[:, 0, 1]
         self._range_lut = lut
+        self._lut_y = np.ascontiguousarray(lut[:, 0, 0])
+        self._lut_c = np.ascontiguousarray(lut[:, 0, 1])
         self._ycc = np.empty((h // 2, w // 2, 3), np.uint8)
         self._flat = np.empty(h * w * 3 // 2, np.uint8)
         self._i420 = self._flat.reshape(h * 3 // 2, w)
@@ -200,26 +209,29 @@ class RoiConverter:
 
     def __call__(self, fr: Any) -> NDArray[np.uint8]:
         """BGR pixels of the region of a decoded frame, shape (h, w, 3)."""
-        cv2 = require("cv2", extra="vision", purpose="sloshlab.vision")
+        cv2 = _cv2()
         x0, y0, x1, y1 = self.roi
         W, H = fr.width, fr.height
         if x1 > W or y1 > H:
             msg = f"region {self.roi} is outside the {W}x{H} frame"
             raise DataFileError(msg)
         if fr.format.name in ("yuv420p", "yuvj420p") and self.half:
-            ycc = self._ycc
-            y = _plane(fr, 0, H, W)[y0:y1, x0:x1]
-            ycc[..., 0] = cv2.resize(
-                y, (ycc.shape[1], ycc.shape[0]), interpolation=cv2.INTER_AREA
+            hh, hw = self._ycc.shape[:2]
+            y = cv2.resize(
+                _plane(fr, 0, H, W)[y0:y1, x0:x1],
+                (hw, hh),
+                interpolation=cv2.INTER_AREA,
             )
-            ycc[..., 1] = _plane(fr, 2, H // 2, W // 2)[
-                y0 // 2 : y1 // 2, x0 // 2 : x1 // 2
-            ]
-            ycc[..., 2] = _plane(fr, 1, H // 2, W // 2)[
-                y0 // 2 : y1 // 2, x0 // 2 : x1 // 2
-            ]
-            src = ycc if fr.format.name == "yuvj420p" else cv2.LUT(ycc, self._range_lut)
-            return np.asarray(cv2.cvtColor(src, cv2.COLOR_YCrCb2BGR))
+            cr = _plane(fr, 2, H // 2, W // 2)[y0 // 2 : y1 // 2, x0 // 2 : x1 // 2]
+            cb = _plane(fr, 1, H // 2, W // 2)[y0 // 2 : y1 // 2, x0 // 2 : x1 // 2]
+            if fr.format.name != "yuvj420p":
+                # the range expansion per plane (single-channel tables are several
+                # times cheaper than one three-channel table on the merged image)
+                y = cv2.LUT(y, self._lut_y)
+                cr = cv2.LUT(cr, self._lut_c)
+                cb = cv2.LUT(cb, self._lut_c)
+            ycc = cv2.merge([y, cr, cb])
+            return np.asarray(cv2.cvtColor(ycc, cv2.COLOR_YCrCb2BGR))
         if fr.format.name in ("yuv420p", "yuvj420p"):
             self._y[:] = _plane(fr, 0, H, W)[y0:y1, x0:x1]
             self._u[:] = _plane(fr, 1, H // 2, W // 2)[
