@@ -213,16 +213,19 @@ def _normal_matrix(
     several levels a weak tie ``_LEVEL_TIE sum_{k<l} (c_k - c_l)^2`` is added.
     """
     n_lev = onehot.shape[1]
-    A = np.concatenate(
-        [
-            np.broadcast_to(onehot, (*x.shape, n_lev)),
-            x[..., None],
-            y[..., None],
-        ],
-        axis=-1,
-    )  # (n, p, n_lev + 2)
-    # batched A^T (W A) as a matrix product (BLAS): 7x cheaper than the einsum
-    M = np.matmul((A * w[..., None]).transpose(0, 2, 1), A)
+    # the entries of A^T W A with A = [onehot | x | y] (n, p, n_lev + 2), summed
+    # directly: the level columns are 0/1, so no (n, p, n_lev + 2) array is needed
+    wx, wy = w * x, w * y
+    s_w, s_x, s_y = w @ onehot, wx @ onehot, wy @ onehot  # (n, n_lev)
+    lx, ly = n_lev, n_lev + 1
+    M = np.zeros((x.shape[0], n_lev + 2, n_lev + 2))
+    k = np.arange(n_lev)
+    M[:, k, k] = s_w  # one-hot columns: distinct levels never share a point
+    M[:, k, lx] = M[:, lx, k] = s_x
+    M[:, k, ly] = M[:, ly, k] = s_y
+    M[:, lx, lx] = (wx * x).sum(axis=1)
+    M[:, lx, ly] = M[:, ly, lx] = (wx * y).sum(axis=1)
+    M[:, ly, ly] = (wy * y).sum(axis=1)
     if n_lev > 1:
         M[:, :n_lev, :n_lev] += _LEVEL_TIE * (
             n_lev * np.eye(n_lev) - np.ones((n_lev, n_lev))

@@ -224,7 +224,10 @@ class RoiConverter:
             )
             cr = _plane(fr, 2, H // 2, W // 2)[y0 // 2 : y1 // 2, x0 // 2 : x1 // 2]
             cb = _plane(fr, 1, H // 2, W // 2)[y0 // 2 : y1 // 2, x0 // 2 : x1 // 2]
-            if fr.format.name != "yuvj420p":
+            if fr.format.name == "yuvj420p":
+                # cv2.merge is several times slower on strided views than on copies
+                cr, cb = np.ascontiguousarray(cr), np.ascontiguousarray(cb)
+            else:
                 # the range expansion per plane (single-channel tables are several
                 # times cheaper than one three-channel table on the merged image)
                 y = cv2.LUT(y, self._lut_y)
@@ -260,11 +263,11 @@ def iter_gray_frames(
 
 
 def _frame_time(fr: Any, path: str | Path, n: int) -> float:
-    if fr.pts is None or fr.time_base is None:
+    pts, tb = fr.pts, fr.time_base  # each read of time_base builds a Fraction
+    if pts is None or tb is None:
         msg = f"{path}: frame {n} has no timestamp (pts); cannot place it in time"
         raise DataFileError(msg)
-    tb = fr.time_base
-    return float(fr.pts * tb.numerator / tb.denominator)  # no Fraction arithmetic
+    return float(pts * tb.numerator / tb.denominator)  # no Fraction arithmetic
 
 
 def iter_roi_frames(
@@ -345,8 +348,10 @@ def read_audio(path: str | Path, *, max_duration: float | None = None) -> AudioT
             else:
                 mono = a.reshape(-1, len(fr.layout.channels)).mean(axis=1)
             fs = int(fr.sample_rate)
-            if fr.pts is not None and fr.time_base is not None:
-                t = float(fr.pts * fr.time_base)
+            pts, tb = fr.pts, fr.time_base
+            if pts is not None and tb is not None:
+                # int / int is correctly rounded, as float(Fraction) is: the same value
+                t = pts * tb.numerator / tb.denominator
             else:
                 t = (t0 or 0.0) + sum(len(x) for x in chunks) / fs
             if t0 is None:
