@@ -8,7 +8,10 @@ written by PyAV) in a temporary folder, then, in this one process:
    frame of both videos, plane fit).
 
 Wall time and process CPU time are both reported: on a shared machine the wall-time ratio
-swings with the other load, the CPU-time ratio measures the work added to decoding.
+swings with the other load, the CPU-time ratio measures the work added to decoding. The
+main thread's CPU time is reported too: FFmpeg decodes in its own frame threads, so the
+main thread's time above pure decoding's is the measurement's own work, and it swings
+far less with the machine's load than the decoder threads' time does.
 
 Targets (issue 5): >= 100 frames/s end to end per stream, and end-to-end time
 <= 1.25 x the pure-decode time. Run: ``python benchmarks/vision.py [--duration 8]``.
@@ -81,28 +84,35 @@ def main() -> None:
             f"generated 2 x {args.duration:.0f} s 1920x1080@60 in {t_gen:.1f} s "
             f"({mbps:.0f} Mbit/s per stream)"
         )
-        best_dec = cpu_dec = float("inf")
+        best_dec = cpu_dec = main_dec = float("inf")
         best_e2e = dict.fromkeys(methods, float("inf"))
         cpu_e2e = dict.fromkeys(methods, float("inf"))
+        main_e2e = dict.fromkeys(methods, float("inf"))
         n = 0
         last = {}
         for _ in range(args.repeat):
-            t0, c0 = time.perf_counter(), time.process_time()
+            t0, c0, m0 = time.perf_counter(), time.process_time(), time.thread_time()
             n = _decode_only(d / "left.mp4") + _decode_only(d / "right.mp4")
             best_dec = min(best_dec, time.perf_counter() - t0)
             cpu_dec = min(cpu_dec, time.process_time() - c0)
+            main_dec = min(main_dec, time.thread_time() - m0)
             for method in methods:
-                t0, c0 = time.perf_counter(), time.process_time()
+                t0, c0, m0 = (
+                    time.perf_counter(),
+                    time.process_time(),
+                    time.thread_time(),
+                )
                 # the first renderer writes linear values and a plane surface
                 last[method] = measure_experiment(
                     d, method=method, shape="plane", transfer="linear"
                 )
                 best_e2e[method] = min(best_e2e[method], time.perf_counter() - t0)
                 cpu_e2e[method] = min(cpu_e2e[method], time.process_time() - c0)
+                main_e2e[method] = min(main_e2e[method], time.thread_time() - m0)
         print(f"frames: {n} ({n // 2} per stream); best of {args.repeat} runs")
         print(
             f"pure decode : wall {best_dec:6.2f} s = {n / best_dec:6.1f} frames/s, "
-            f"CPU {cpu_dec:6.2f} s"
+            f"CPU {cpu_dec:6.2f} s (main thread {main_dec:5.2f} s)"
         )
         for method in methods:
             w, c, m = best_e2e[method], cpu_e2e[method], last[method]
@@ -111,6 +121,10 @@ def main() -> None:
                 f"CPU {c:6.2f} s; ratio e2e/decode: wall {w / best_dec:.2f}, CPU "
                 f"{c / cpu_dec:.2f} (target <= 1.25, >= 100 frames/s over both "
                 "streams, processed one after the other)"
+            )
+            print(
+                f"  main thread CPU {main_e2e[method]:5.2f} s: "
+                f"{main_e2e[method] - main_dec:5.2f} s above pure decode's"
             )
             print(
                 f"  measured {m.t.size} samples, max eta {m.peak_eta() * 1e3:.2f} mm "

@@ -7,15 +7,12 @@ each crop column (full-frame rows), collected in a :class:`_CameraTrack`.
 
 from __future__ import annotations
 
-import contextlib
-from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
-from sloshlab._optional import require
 from sloshlab._progress import progress_bar
 from sloshlab.errors import CalibrationError, DataFileError
 from sloshlab.vision.cameras import CameraIntrinsics, MarkerPose
@@ -196,39 +193,20 @@ def _camera_pass(
         raise DataFileError(msg)
     frames = iter_frames(cam.video)
     try:
-        with _one_opencv_thread():
-            return _camera_pass_impl(
-                cam,
-                setup,
-                thresholds_mode,
-                progress,
-                largest_blob,
-                intr,
-                info,
-                frames,
-                edge,
-                transfer,
-            )
+        return _camera_pass_impl(
+            cam,
+            setup,
+            thresholds_mode,
+            progress,
+            largest_blob,
+            intr,
+            info,
+            frames,
+            edge,
+            transfer,
+        )
     finally:
         frames.close()  # closes the file, also when calibration fails
-
-
-@contextlib.contextmanager
-def _one_opencv_thread() -> Iterator[None]:
-    """Run OpenCV single-threaded inside the block, then restore its thread count.
-
-    The crops are small (about 240 x 140 px at 1080p), so OpenCV's thread pool gains no
-    time on them but its workers' hand-offs cost CPU, taken from the FFmpeg frame
-    threads that decode the video meanwhile: about 0.8 ms per frame on the 2-core
-    machine of issue 15's session 3c. The results do not depend on the thread count.
-    """
-    cv2 = require("cv2", extra="vision", purpose="sloshlab.vision")
-    before = int(cv2.getNumThreads())
-    cv2.setNumThreads(1)
-    try:
-        yield
-    finally:
-        cv2.setNumThreads(before)
 
 
 def _camera_pass_impl(
