@@ -166,9 +166,7 @@ def _params(
     p[3] = m.length
     p[4] = c.alpha / c.radius ** (2.0 * c.w - 2.0) if c.alpha_normalised else c.alpha
     p[5] = c.w
-    if pivot not in ("geometric", "centred"):
-        msg = f"pivot must be 'geometric' or 'centred', got {pivot!r}"
-        raise ConfigError(msg)
+    # ``pivot`` is checked by PredictOptions, the one way in.
     if spec.pivot == "geometric" and pivot == "geometric":
         p[6] = (m.mass_height if spec.rhs == "smd_tilt" else m.pivot_height) - centre
     elif spec.rhs == "smd_tilt":
