@@ -66,17 +66,27 @@ def test_stream_goal_tolerance_and_goal_time_flags(
 
     rc, out = procs.run("stream", str(fwd), "--goal-time", "0.1", *common)
     assert rc == 3, out
-    assert "the arm did not follow: joint 1 ended" in out, out
-    assert "0.1 s after it (goal tolerance 0.573 deg)" in out, out
+    assert "the arm did not follow: goal tolerance violated: joint_1 ended" in out, out
+    assert "0.1 s after the last point (tolerance 0.0100 rad)" in out, out
     time.sleep(0.8)  # the lagging arm arrives
 
     rc, out = procs.run("stream", str(back), "--goal-time", "2", *common)
     assert rc == 0, out
     time.sleep(0.8)
 
-    # the same goal time as the first run, a tolerance larger than the whole move
+    # the same goal time as the first run, a tolerance larger than the whole move: the
+    # arm is within it but still on its way (mid-move, ~0.5 rad/s), so it has not
+    # followed yet (the check once accepted any position within the tolerance)
     rc, out = procs.run(
         "stream", str(fwd), "--goal-time", "0.1", "--goal-tolerance", "1", *common
+    )
+    assert rc == 3, out
+    assert "the arm did not follow: goal tolerance violated: joint_1 still moves" in out
+    time.sleep(0.8)
+
+    # that tolerance and time for the arm to stop: followed
+    rc, out = procs.run(
+        "stream", str(back), "--goal-time", "2", "--goal-tolerance", "1", *common
     )
     assert rc == 0, out
 

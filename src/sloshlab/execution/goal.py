@@ -62,6 +62,7 @@ __all__ = [
     "GoalRun",
     "GoalServerCore",
     "execute_goal",
+    "wait_settled",
 ]
 
 #: Terminal states of :class:`GoalOutcome` (the action status names, lower case).
@@ -246,7 +247,7 @@ def execute_goal(
         else np.broadcast_to(np.asarray(goal_tolerance, dtype=np.float64), (6,)).copy()
     )
     vel_tol = (
-        _tol(prepared, "goal_vel_tol", 0.05)
+        _tol(prepared, "goal_vel_tol", jtc.STOPPED_VELOCITY_TOLERANCE)
         if goal_velocity_tolerance is None
         else np.broadcast_to(
             np.asarray(goal_velocity_tolerance, dtype=np.float64), (6,)
@@ -338,7 +339,7 @@ def execute_goal(
             _final_error(source, names, res.final_q),
             res,
         )
-    problem, final_err = _wait_goal(
+    problem, final_err = wait_settled(
         source,
         names,
         traj.q[-1],
@@ -411,7 +412,7 @@ def _final_error(
         return None
 
 
-def _wait_goal(
+def wait_settled(
     source: JointStateSource,
     names: tuple[str, ...],
     q_goal: NDArray[np.float64],
@@ -421,7 +422,34 @@ def _wait_goal(
     tb: Timebase,
     max_age: float | None,
 ) -> tuple[str | None, NDArray[np.float64] | None]:
-    """Wait up to ``goal_time`` for the arm to settle within the goal tolerances."""
+    """Wait up to ``goal_time`` [s] for the arm to come to rest at ``q_goal``.
+
+    The arm has settled when the newest measured state is within ``pos_tol`` [rad] of
+    ``q_goal`` on every joint *and* slower than ``vel_tol`` [rad/s] (where the state
+    carries speeds): an arm passing through the goal on its way past it has not
+    arrived (control_msgs' goal tolerance with the stopped-velocity tolerance).
+
+    Parameters
+    ----------
+    source : JointStateSource
+    names : tuple of str
+        Joint order of ``q_goal``.
+    q_goal, pos_tol, vel_tol : ndarray, shape (6,)
+        Goal [rad] and its position [rad] and speed [rad/s] tolerances.
+    goal_time : float
+        How long after the call the arm may take [s].
+    tb : Timebase
+    max_age : float or None
+        A state older than ``max(max_age, 2 goal_time)`` [s] does not count (the
+        feedback stopped); None: no age check.
+
+    Returns
+    -------
+    problem : str or None
+        None when settled, else why not (joint, error, tolerance).
+    error : ndarray, shape (6,) or None
+        The last |q_goal - measured| [rad], None without a state.
+    """
     t_end = tb.now() + goal_time
     problem = "no joint state at the end of the goal"
     err: NDArray[np.float64] | None = None

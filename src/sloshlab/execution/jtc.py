@@ -59,6 +59,7 @@ __all__ = [
     "INVALID_JOINTS",
     "OLD_HEADER_TIMESTAMP",
     "PATH_TOLERANCE_VIOLATED",
+    "STOPPED_VELOCITY_TOLERANCE",
     "SUCCESSFUL",
     "GoalMonitor",
     "JointTolerance",
@@ -74,6 +75,10 @@ INVALID_JOINTS = -2
 OLD_HEADER_TIMESTAMP = -3
 PATH_TOLERANCE_VIOLATED = -4
 GOAL_TOLERANCE_VIOLATED = -5
+
+#: Speed below which a joint counts as stopped at the goal [rad/s] (the Comau driver's
+#: ``pos_joint_traj_controller`` ``stopped_velocity_tolerance``).
+STOPPED_VELOCITY_TOLERANCE = 0.05
 
 
 @dataclass(frozen=True, slots=True)
@@ -236,7 +241,7 @@ def prepare_goal(
     default_path_tolerance: float = 0.2,
     default_goal_tolerance: float = 0.1,
     default_goal_time: float = 0.6,
-    stopped_velocity_tolerance: float = 0.05,
+    stopped_velocity_tolerance: float = STOPPED_VELOCITY_TOLERANCE,
     start_tolerance: float | None = None,
 ) -> PreparedGoal:
     """Validate a FollowJointTrajectory goal and sample it for streaming.

@@ -29,7 +29,12 @@ from numpy.typing import NDArray
 from sloshlab.errors import ConfigError
 from sloshlab.execution.core import validate_trajectory
 from sloshlab.execution.endpoints import BACKENDS, open_endpoints, transport_module
-from sloshlab.execution.streamer import StreamConfig, Streamer, StreamResult
+from sloshlab.execution.streamer import (
+    StreamConfig,
+    Streamer,
+    StreamResult,
+    WallTimebase,
+)
 
 __all__ = ["BACKENDS", "PlayResult", "stream_joint_csv"]
 
@@ -48,9 +53,9 @@ class PlayResult:
     duration : float
         Duration of the file's trajectory [s].
     follow_error : str or None
-        Why the arm did not follow although every sample was sent (its final
-        |measured - commanded| exceeded ``goal_tolerance`` after ``goal_time``, or the
-        driver raised an alarm); None when it followed or the stream stopped early.
+        Why the arm did not follow although every sample was sent (``goal_time``
+        after the last sample it was not at rest within ``goal_tolerance`` of it, or
+        the driver raised an alarm); None when it followed or the stream stopped early.
     final_error : ndarray, shape (6,), or None
         Final |measured - commanded| per joint [rad].
     alarms : tuple of str
@@ -237,7 +242,12 @@ def stream_joint_csv(
         follow_error, final_error = None, None
         if res.ok:
             follow_error, final_error = _check_followed(
-                source, robot, res.final_q, goal_tolerance, goal_time
+                source,
+                robot,
+                res.final_q,
+                goal_tolerance,
+                goal_time,
+                (stream_config or StreamConfig()).watchdog_timeout,
             )
         seen = tuple(a for t_a, a in alarms if t_a >= t_start)
         if seen and follow_error is None and res.ok:
@@ -267,26 +277,28 @@ def _check_followed(
     q_final: NDArray[np.float64],
     tolerance: float,
     goal_time: float,
+    max_age: float | None,
 ) -> tuple[str | None, NDArray[np.float64] | None]:
-    """Wait up to ``goal_time`` [s] for the measured joints to reach ``q_final``."""
-    end = time.monotonic() + goal_time
-    err: NDArray[np.float64] | None = None
-    while True:
-        st = source.latest()
-        if st is not None:
-            err = np.abs(st.ordered(robot.joint_names) - q_final)
-            if float(err.max()) <= tolerance:
-                return None, err
-        if time.monotonic() > end:
-            break
-        time.sleep(0.005)
-    if err is None:
-        return (
-            "no joint state after the stream: cannot tell whether the arm followed",
-            None,
-        )
-    j = int(np.argmax(err))
-    return (
-        f"the arm did not follow: joint {j + 1} ended {np.degrees(err[j]):.3f} deg from the last "
-        f"command {goal_time:g} s after it (goal tolerance {np.degrees(tolerance):.3f} deg)"
-    ), err
+    """Wait up to ``goal_time`` [s] for the measured arm to come to rest at ``q_final``.
+
+    The same rule as an action goal's end (:func:`~sloshlab.execution.goal.wait_settled`):
+    within ``tolerance`` [rad] on every joint and slower than the stopped-velocity
+    tolerance, so an arm still moving through the last command is not reported there.
+    """
+    from sloshlab.execution.goal import wait_settled
+    from sloshlab.execution.jtc import STOPPED_VELOCITY_TOLERANCE
+
+    names = tuple(robot.joint_names)
+    problem, err = wait_settled(
+        source,
+        names,
+        np.asarray(q_final, dtype=np.float64),
+        np.full(len(names), float(tolerance)),
+        np.full(len(names), STOPPED_VELOCITY_TOLERANCE),
+        goal_time,
+        WallTimebase(),
+        max_age,
+    )
+    if problem is None:
+        return None, err
+    return f"the arm did not follow: {problem}", err
