@@ -24,9 +24,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
             "warning above v_max/2, thesis §3.2.2), then publishes one sample every "
             "2 ms on /comau_smart_six/joint_command (sensor_msgs/JointState). A missed deadline "
             "(overrun), Ctrl-C, a stalled feedback or a lost ROS master brings the arm to rest "
-            "along the path. Exit code 0: done and the arm followed (within --goal-tolerance of "
-            "the last sample --goal-time after it, no driver alarm); 3: stopped early or "
-            "the arm did not follow (reason printed)."
+            "along the path. Exit code 0: done and the arm followed (at rest within "
+            "--goal-tolerance of the last sample by --goal-time after it: every joint slower "
+            "than 0.05 rad/s, control_msgs' stopped-velocity tolerance; no driver alarm); "
+            "3: stopped early or the arm did not follow (reason printed)."
         ),
     )
     p.add_argument("csv", help="joint trajectory CSV [rad]")
@@ -121,8 +122,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         type=float,
         default=None,
         metavar="S",
-        help="how long after the last sample the arm may take to get within the goal "
-        "tolerance [s] (control_msgs' goal_time_tolerance; default 0.6 s, the Comau "
+        help="how long after the last sample the arm may take to come to rest within the "
+        "goal tolerance [s] (control_msgs' goal_time_tolerance; default 0.6 s, the Comau "
         "driver's)",
     )
     p.add_argument("--log", metavar="MCAP", help="write an MCAP experiment log")
