@@ -79,6 +79,7 @@ def calibrate_depth(
     max_frames: int = 60,
     fallback: float = 0.0,
     shape: Literal["plane", "bessel"] = "plane",
+    edge_rule: Literal["point", "ray_mean"] = "point",
 ) -> DepthCalibration:
     """Choose the edge depth ``tau`` that makes the two cameras agree in motion.
 
@@ -111,6 +112,8 @@ def calibrate_depth(
         Depth returned when fewer than 10 frames move [m].
     shape : {"plane", "bessel"}
         Surface shape of the fits (:func:`~sloshlab.vision.surface.fit_planes`).
+    edge_rule : {"point", "ray_mean"}
+        Edge rule of the fits (:func:`~sloshlab.vision.surface.fit_planes`).
 
     Returns
     -------
@@ -135,12 +138,26 @@ def calibrate_depth(
     dis = np.full(cand.size, np.nan)
     for k, tau in enumerate(cand):
         fj = fit_planes(
-            sub, radius, init=start0, n_iter=3, depth=[tau, tau], shape=shape
+            sub,
+            radius,
+            init=start0,
+            n_iter=3,
+            depth=[tau, tau],
+            shape=shape,
+            edge_rule=edge_rule,
         )
         start = np.where(np.isfinite(fj.coef), fj.coef, start0)
         etas = []
         for c in sub:
-            f1 = fit_planes([c], radius, init=start, n_iter=3, depth=[tau], shape=shape)
+            f1 = fit_planes(
+                [c],
+                radius,
+                init=start,
+                n_iter=3,
+                depth=[tau],
+                shape=shape,
+                edge_rule=edge_rule,
+            )
             with np.errstate(all="ignore"):
                 r1 = np.nanmedian(f1.coef[:n_rest], axis=0)
             etas.append(peak_from_planes(f1.coef, r1, radius)[0][n_rest:])

@@ -84,6 +84,7 @@ def measure_experiment(
     shape: Literal["plane", "bessel"] = "bessel",
     transfer: Literal["srgb", "linear"] = "srgb",
     level: Literal["rest", "fit"] = "rest",
+    edge_rule: Literal["point", "ray_mean"] = "point",
 ) -> Measurement:
     """Measure the sloshing height eta(t) from an experiment folder.
 
@@ -119,6 +120,10 @@ def measure_experiment(
     transfer : {"srgb", "linear"}
         ``method="model"``: how the videos encode light (see
         :class:`~sloshlab.vision.segment.HsvThresholds`).
+    edge_rule : {"point", "ray_mean"}
+        ``method="model"``, ``shape="bessel"``: the point at the edge depth along each
+        edge ray, or the mean along its path from its silhouette (see
+        :func:`~sloshlab.vision.surface.fit_planes`).
     level : {"rest", "fit"}
         ``method="plane"`` or ``"model"``: the surface's level on the axis. ``"rest"``
         (default): the rest plane's, as volume conservation requires of a plane or an
@@ -156,6 +161,9 @@ def measure_experiment(
             f"shape must be 'bessel' or 'plane' and transfer 'srgb' or 'linear', got "
             f"{shape!r}, {transfer!r}"
         )
+        raise ConfigError(msg)
+    if edge_rule not in ("point", "ray_mean"):
+        msg = f"edge_rule must be 'point' or 'ray_mean', got {edge_rule!r}"
         raise ConfigError(msg)
     if edge_depth is not None and not (0.0 <= edge_depth < 0.05):
         msg = f"edge_depth must be in [0, 0.05) m, got {edge_depth!r}"
@@ -274,7 +282,7 @@ def measure_experiment(
         if method == "model" and edge_depth is not None:
             depth = [float(edge_depth) for _ in cams]
         elif method == "model":
-            depth = _edge_depths(cams, spec, n_rest, info, shape)
+            depth = _edge_depths(cams, spec, n_rest, info, shape, edge_rule)
         fit = fit_planes(
             cams,
             spec.radius,
@@ -282,6 +290,7 @@ def measure_experiment(
             depth=depth,
             shape=shape,
             levels="camera" if level == "rest" else "shared",
+            edge_rule=edge_rule,
         )
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN: raised below
@@ -304,6 +313,7 @@ def measure_experiment(
                 n_iter=3,
                 depth=None if depth is None else [depth[k]],
                 shape=shape,
+                edge_rule=edge_rule,
             )
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN: a NaN camera
@@ -403,12 +413,18 @@ def _edge_depths(
     n_rest: int,
     info: dict[str, Any],
     shape: Literal["plane", "bessel"],
+    edge_rule: Literal["point", "ray_mean"] = "point",
 ) -> list[float]:
     """Return each camera's edge depth ``tau`` [m] (see :mod:`.edge_model`)."""
     from sloshlab.vision.edge_model import calibrate_depth
 
     cal = calibrate_depth(
-        cams, spec.radius, (spec.fill_height, 0.0, 0.0), n_rest, shape=shape
+        cams,
+        spec.radius,
+        (spec.fill_height, 0.0, 0.0),
+        n_rest,
+        shape=shape,
+        edge_rule=edge_rule,
     )
     info["edge_model"] = cal
     return [cal.depth for _ in cams]

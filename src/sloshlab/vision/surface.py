@@ -35,6 +35,7 @@ __all__ = [
     "edge_points",
     "fit_planes",
     "peak_from_planes",
+    "ray_mean_terms",
     "triangulate_midpoints",
     "wall_intersections",
 ]
@@ -142,6 +143,95 @@ def edge_points(
     with np.errstate(invalid="ignore", divide="ignore"):
         unit = chord / np.linalg.norm(chord, axis=-1, keepdims=True)
     return np.asarray(low + depth * unit, dtype=np.float64)
+
+
+#: Gauss-Laguerre nodes and weights: ``E[g(l)]`` for ``l`` exponential with mean 1.
+_LAGUERRE = np.polynomial.laguerre.laggauss(8)
+
+#: Samples along each chord where :func:`ray_mean_terms` looks for a silhouette.
+_SILHOUETTE_SAMPLES = 49
+
+
+def ray_mean_terms(
+    near: NDArray[np.float64],
+    far: NDArray[np.float64],
+    coef: NDArray[np.float64],
+    depth: float,
+    radius: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Design terms of the Bessel surface for edge rays whose edge is a mean free path.
+
+    The profile edge (:mod:`sloshlab.vision.edge_model`) sits where a sharp step holds
+    the same amount of backdrop as the colour profile down the image column. A ray whose
+    wall point is a depth ``d`` below the contact line crosses the free surface after a
+    path ``l`` in the liquid, so the edge ray's depth is the mean of ``d(l)`` over the
+    distribution of ``l`` (``f'``, the liquid fraction's derivative), and the surface
+    must satisfy ``E[z_s(P(l))] = E[P_z(l)]`` along the edge ray ``P(l)``: the mean of
+    the surface height along the ray equals the mean of the ray's height. For a plane
+    that is the point at ``l = E[l] = depth`` (:func:`edge_points`). For the Bessel
+    surface, which is flat across the wall, it is not (Jensen: the curvature across the
+    first ``depth`` inside the wall moves the edge). ``l`` is taken exponential with
+    mean ``depth`` (Beer-Lambert in one channel, 8-point Gauss-Laguerre), cut at the
+    chord's end.
+
+    Silhouette: where the ray comes closest to (or deepest below) the current surface
+    inside the cylinder rather than at the wall, the path starts there.
+
+    Parameters
+    ----------
+    near, far : ndarray, shape (n, p, 3)
+        Entry and exit points of each ray on the cylinder wall, container frame [m].
+    coef : ndarray, shape (n, 3)
+        Current surface ``z = c + (a x + b y) B(r / R)`` of each frame ``(c, a, b)``.
+    depth : float
+        Mean path in the liquid of an edge ray [m].
+    radius : float
+        Container radius ``R`` [m].
+
+    Returns
+    -------
+    x, y, z : ndarray, shape (n, p)
+        ``E[x B(r / R)]``, ``E[y B(r / R)]`` and ``E[P_z]`` per ray [m]: the surface
+        equation is ``z = c + a x + b y`` in these terms, linear in ``(c, a, b)``.
+    """
+    c, a, b = coef[:, :1], coef[:, 1:2], coef[:, 2:3]
+    g_near = near[..., 2] - (c + a * near[..., 0] + b * near[..., 1])
+    g_far = far[..., 2] - (c + a * far[..., 0] + b * far[..., 1])
+    use_near = (g_near < g_far)[..., None]
+    low = np.where(use_near, near, far)
+    chord = np.where(use_near, far, near) - low
+    length = np.linalg.norm(chord, axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = chord / length[..., None]
+    # the silhouette: the point of the chord furthest below the current surface
+    best_h = np.full(low.shape[:-1], -np.inf)
+    best_s = np.zeros(low.shape[:-1])
+    for sk in np.linspace(0.0, 1.0, _SILHOUETTE_SAMPLES):
+        p = low + (sk * length)[..., None] * unit
+        sc = bessel_shape(np.hypot(p[..., 0], p[..., 1]) / radius)
+        h = c + (a * p[..., 0] + b * p[..., 1]) * sc - p[..., 2]
+        h = np.where(np.isfinite(h), h, -np.inf)
+        m = h > best_h + 1e-7
+        best_h = np.where(m, h, best_h)
+        best_s = np.where(m, sk, best_s)
+    inner = (best_s > 0.0) & (best_s < 1.0)
+    start = np.where(inner, best_s, 0.0) * length
+    low = low + start[..., None] * unit
+    rest = length - start
+    if depth == 0.0:
+        sc = bessel_shape(np.hypot(low[..., 0], low[..., 1]) / radius)
+        return low[..., 0] * sc, low[..., 1] * sc, low[..., 2]
+    nodes, weights = _LAGUERRE
+    xe = np.zeros(low.shape[:-1])
+    ye = np.zeros_like(xe)
+    ze = np.zeros_like(xe)
+    for t, wt in zip(nodes, weights, strict=True):
+        p = low + np.minimum(depth * t, rest)[..., None] * unit
+        sc = bessel_shape(np.hypot(p[..., 0], p[..., 1]) / radius)
+        xe += wt * p[..., 0] * sc
+        ye += wt * p[..., 1] * sc
+        ze += wt * p[..., 2]
+    return xe, ye, ze
 
 
 @dataclass(frozen=True)
@@ -278,6 +368,7 @@ def fit_planes(
     depth: Sequence[float] | None = None,
     shape: Literal["plane", "bessel"] = "plane",
     levels: Literal["shared", "camera"] = "shared",
+    edge_rule: Literal["point", "ray_mean"] = "point",
 ) -> PlaneFit:
     """Fit the surface plane per frame to upper-edge rays of one or more cameras.
 
@@ -322,6 +413,12 @@ def fit_planes(
         differs between cameras when the surface tilts), and the slopes are shared; use
         it with :func:`peak_from_planes` ``level="rest"``. Where a camera has no points
         in a frame its level follows the others' (a weak tie between the levels).
+    edge_rule : {"point", "ray_mean"}
+        With ``depth`` and ``shape="bessel"``: ``"point"`` fits the surface through the
+        point at path ``depth`` along each edge ray; ``"ray_mean"`` makes the surface's
+        mean height along the ray's exponential path distribution equal the ray's, from
+        its silhouette point where it has one (:func:`ray_mean_terms`). The two are the
+        same for a plane, so ``shape="plane"`` ignores it.
 
     Returns
     -------
@@ -333,6 +430,10 @@ def fit_planes(
     if levels not in ("shared", "camera"):
         msg = f"levels must be 'shared' or 'camera', got {levels!r}"
         raise ConfigError(msg)
+    if edge_rule not in ("point", "ray_mean"):
+        msg = f"edge_rule must be 'point' or 'ray_mean', got {edge_rule!r}"
+        raise ConfigError(msg)
+    ray_mean = edge_rule == "ray_mean" and shape == "bessel" and depth is not None
     pts = []
     for origin, dirs in cams:
         near, far, off = wall_intersections(origin, dirs, radius)
@@ -359,20 +460,28 @@ def fit_planes(
         for k, (origin, near, far) in enumerate(pts):
             ck = coef.copy()
             ck[:, 0] = lev[:, k if n_lev > 1 else 0]
-            if depth is not None:
-                sel = edge_points(near, far, ck, float(depth[k]))
+            if ray_mean:
+                assert depth is not None
+                xk, yk, zk = ray_mean_terms(near, far, ck, float(depth[k]), radius)
             else:
-                plane_at_cam = ck[:, 0] + ck[:, 1] * origin[0] + ck[:, 2] * origin[1]
-                above = (origin[2] > plane_at_cam)[:, None, None]
-                sel = np.where(above, far, near)
-            xs.append(sel[..., 0])
-            ys.append(sel[..., 1])
-            zs.append(sel[..., 2])
+                if depth is not None:
+                    sel = edge_points(near, far, ck, float(depth[k]))
+                else:
+                    plane_at_cam = (
+                        ck[:, 0] + ck[:, 1] * origin[0] + ck[:, 2] * origin[1]
+                    )
+                    above = (origin[2] > plane_at_cam)[:, None, None]
+                    sel = np.where(above, far, near)
+                xk, yk, zk = sel[..., 0], sel[..., 1], sel[..., 2]
+                if shape == "bessel":
+                    # z = c + (a x + b y) B(r): the first antisymmetric mode, the plane
+                    # at the wall
+                    sc = bessel_shape(np.hypot(xk, yk) / radius)
+                    xk, yk = xk * sc, yk * sc
+            xs.append(xk)
+            ys.append(yk)
+            zs.append(zk)
         x, y, z = (np.concatenate(v, axis=1) for v in (xs, ys, zs))
-        if shape == "bessel":
-            # z = c + (a x + b y) B(r): the first antisymmetric mode, the plane at the wall
-            sc = bessel_shape(np.hypot(x, y) / radius)
-            x, y = x * sc, y * sc
         valid = np.isfinite(z)
         xv, yv, zv = (np.where(valid, v, 0.0) for v in (x, y, z))
         pred = lev @ onehot.T + coef[:, 1:2] * xv + coef[:, 2:3] * yv
