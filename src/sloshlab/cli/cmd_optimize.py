@@ -44,6 +44,12 @@ tilted motion. --tilt-smoothing-s and --law-smoothing-s smooth the acceleration 
 tilt follows (both cost duration, reported); NL2/L2 ignore tilt, so with --tilt the
 default model is multimode.
 
+--orientation free (with --shape ocp) frees the tray's tilt instead: two angles about
+its own x and y axes, B-splines of the progress (--orientation-knots per axis, zero at
+both ends, about --orientation-pivot), optimised together with the knot law, the joint
+limits and the liquid in the constraint; the rigid-body bound with the orientation
+free is the same search without the liquid.
+
 --sweep predicts the optimum over the 27-point omega/zeta/fill grid (--omega-rel,
 --zeta-scale, --fill-rel); with --workers N or --scheduler ADDRESS it runs on Dask,
 the same flags and cluster as `sloshlab run`, with the same rows as serial.
@@ -169,6 +175,28 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         "constant; N >= 2 makes it a function of the progress k(s), a cubic "
         "B-spline with N coefficients in [0, 1], variables of the optimisation "
         "started at FACTOR",
+    )
+    p.add_argument(
+        "--orientation",
+        default="path",
+        choices=["path", "free"],
+        help="path (default): the tray keeps the path's orientation (or --tilt); "
+        "free (with --shape ocp, no --tilt): the tray's tilt about its own x and y "
+        "axes is two B-splines of the progress (zero at both ends), optimised with "
+        "the time law and the liquid in the constraint; default model multimode",
+    )
+    p.add_argument(
+        "--orientation-knots",
+        type=int,
+        default=4,
+        help="--orientation free: free coefficients per tilt axis (4)",
+    )
+    p.add_argument(
+        "--orientation-pivot",
+        default="pendulum",
+        choices=["pendulum", "tcp", "flange", "wrist"],
+        help="--orientation free: rotation centre (default pendulum: the "
+        "containers' mode-1 mass centroid; tcp: the tray centre)",
     )
     p.add_argument(
         "--law-smoothing-s",
@@ -344,8 +372,9 @@ def _run(args: argparse.Namespace) -> int:
         )
     tilt_free = args.tilt.strip().lower() == "free"
     tilt = 0.5 if tilt_free else _tilt_factor(args.tilt)
-    model = args.model or ("NL2" if tilt is None else "multimode")
-    default_checks = ["multimode"] if tilt is None else ["none"]
+    turned = tilt is not None or args.orientation == "free"
+    model = args.model or ("multimode" if turned else "NL2")
+    default_checks = ["none"] if turned else ["multimode"]
     checks = args.check_model if args.check_model is not None else default_checks
     checks = [] if checks == ["none"] else checks
     zs = parse_vector(args.zeta_scale, 2, name="--zeta-scale")
@@ -374,6 +403,9 @@ def _run(args: argparse.Namespace) -> int:
         tilt_knots=args.tilt_knots,
         ocp_restarts=args.restarts,
         spline_weights=args.spline_weights,
+        orientation=args.orientation,
+        orientation_knots=args.orientation_knots,
+        orientation_pivot=args.orientation_pivot,
     )
     if (args.path is None) == (args.family is None):
         msg = "give the path file or --family NAME KEY=VALUE ..., one of the two"
@@ -436,6 +468,14 @@ def _run(args: argparse.Namespace) -> int:
         )
     )
     print(f"wrote {out}/ee.csv, joints.csv, eta.csv, summary.json, report.md")
+    ori = summary.get("orientation")
+    if ori is not None:
+        rbo = ori["rigid_body_bound_free_orientation_s"]
+        print(
+            f"free orientation ({ori['knots_per_axis']} per axis, pivot "
+            f"{ori['pivot']}): max tilt {ori['max_tilt_deg']:.2f} deg; rigid-body "
+            f"bound with it {rbo:.3f} s (no tilt {summary['rigid_body_bound_s']:.3f} s)"
+        )
     v = summary.get("verification")
     if v is not None:
         verdict = "within" if v["within_limit"] else "ABOVE"

@@ -84,6 +84,17 @@ _L = TypeVar("_L", bound=_Scalable)
 #: segment time finite).
 _X_MIN = 1e-3
 
+#: Start of the duration scan of a law with a free orientation, relative to its
+#: untilted kinematic scaling.
+_ORIENTED_START = 0.8
+
+#: Warm starts of the free orientation besides zero tilt: the compensation tilt
+#: (factor, first) of the best untilted start at its own duration (None) or of the
+#: rigid-body law scaled to that many times its duration, projected on the
+#: orientation splines. On the lab's arc (TCP pivot) adding (1, 1.15) and (1, 1.3)
+#: made the optimum longer (1.812 s against 1.758 s): COBYLA is local.
+ORIENTATION_WARM: tuple[tuple[float, float | None], ...] = ((0.5, None), (1.0, None))
+
 
 @dataclass(frozen=True, slots=True)
 class KnotLaw:
@@ -95,10 +106,16 @@ class KnotLaw:
         Path progress at the knots, strictly increasing from 0 to 1, N + 1 values.
     b : tuple of float
         ``s_dot^2`` at the knots [1/s^2]; first and last 0, the others > 0.
+    orientation : tuple of float or None
+        Free tray orientation along the progress (``DesignOptions.orientation``):
+        the interior coefficients of the two tilt-angle splines [rad]
+        (:func:`sloshlab.design.orientation.orientation_angles`); None: the path's
+        orientation. A function of ``s``, so scaling the law keeps it.
     """
 
     knots: tuple[float, ...]
     b: tuple[float, ...]
+    orientation: tuple[float, ...] | None = None
 
     # the FIR attributes read by the report (a knot law has no FIR stages)
     @property
@@ -138,7 +155,9 @@ class KnotLaw:
 
     def scaled(self, lam: float) -> KnotLaw:
         """Return the law with ``b`` times ``lam`` (duration divided by ``sqrt(lam)``)."""
-        return KnotLaw(self.knots, tuple(float(x) * lam for x in self.b))
+        return KnotLaw(
+            self.knots, tuple(float(x) * lam for x in self.b), self.orientation
+        )
 
     def profile(
         self, dt: float
@@ -361,6 +380,9 @@ def shortest_scaling(
 
     law = _kin_fix(path, law, opts)
     t0 = law.total
+    if getattr(law, "orientation", None) is not None:
+        # the untilted joints' limits do not bound a turned tray: start lower
+        t0 *= _ORIENTED_START
 
     def at(total: float) -> _L:
         return law.scaled((t0 / total) ** 2)  # type: ignore[return-value]
@@ -406,6 +428,38 @@ def shortest_scaling(
     raise LimitError(msg)
 
 
+def compensation_orientation(
+    path: DesignPath, tray: Tray, law: KnotLaw, opts: DesignOptions, factor: float
+) -> tuple[float, ...]:
+    """Project a law's acceleration-compensation tilt on the free orientation.
+
+    The tilt of :func:`sloshlab.design.tilt.tilted_poses` (factor ``factor``,
+    smoothing ``opts.tilt_smoothing``, about the compensation point) of the law's
+    untilted motion, fitted by least squares on the orientation splines
+    (:func:`sloshlab.design.orientation.orientation_fit`), clipped to
+    ``opts.orientation_bound``. A warm start of ``orientation="free"``.
+    """
+    from sloshlab.design.orientation import orientation_fit
+    from sloshlab.design.tilt import compensation_point, smoothing_samples, tilted_poses
+
+    dt = opts.dt
+    sp, sd, sdd = law.profile(dt)
+    lead = smoothing_samples(opts.tilt_smoothing, dt) if opts.tilt_smoothing else 1
+    S = np.concatenate([np.zeros(lead), sp, np.ones(lead)])
+    SD = np.concatenate([np.zeros(lead), sd, np.zeros(lead)])
+    SDD = np.concatenate([np.zeros(lead), sdd, np.zeros(lead)])
+    q, _qd, _qdd = path.joints(S[None], SD[None], SDD[None])
+    T = path.robot.fk(q) @ path.flange2tcp
+    Tt, _angle, ok = tilted_poses(
+        T, dt, compensation_point(tray), np.array([[factor]]), opts.tilt_smoothing
+    )
+    if not bool(ok[0]):
+        return (0.0,) * (2 * opts.orientation_knots)
+    c = orientation_fit(S, T[0], Tt[0], opts.orientation_knots)
+    ob = opts.orientation_bound
+    return tuple(float(x) for x in np.clip(c, -ob, ob))
+
+
 def ocp_optimize(
     path: DesignPath,
     tray: Tray,
@@ -414,6 +468,8 @@ def ocp_optimize(
     warm: Sequence[KnotLaw],
     bound: KnotLaw,
     counter: _Counter,
+    *,
+    orientations: Sequence[tuple[float, ...]] = (),
 ) -> tuple[KnotLaw, Evaluation]:
     """Minimum-time knot law under the joint limits and the sloshing constraint.
 
@@ -427,6 +483,11 @@ def ocp_optimize(
         ``ocp_knots``, ``ocp_iterations``, ``ocp_fd_step`` set the problem size.
     warm : sequence of KnotLaw
         Warm starts (any knots); each is scaled to feasibility and the shortest wins.
+        With ``opts.orientation == "free"`` each is tried with zero tilt, with its
+        own ``orientation`` (if any), with every ``orientations`` entry and with the
+        compensation tilts of :data:`ORIENTATION_WARM`; the orientation
+        coefficients join the variables (COBYLA), and the sampled joint-limit
+        margin replaces the linear rows (they hold for the untilted path only).
     bound : KnotLaw
         Rigid-body optimum on the same knots (the variable scaling ``x = b / b_ref``).
     counter : _Counter
@@ -444,16 +505,63 @@ def ocp_optimize(
     n = knots.shape[0]
     ds = np.diff(knots)
     ref = np.maximum(np.asarray(bound.b)[1:-1], 1e-9)
-    starts = []
+    free = opts.orientation == "free"
+    n_o = 2 * opts.orientation_knots if free else 0
+    zero = (0.0,) * n_o if free else None
+    shapes = []
     for w in warm:
         wb = np.interp(knots, np.asarray(w.knots), np.asarray(w.b))
         wb[0] = wb[-1] = 0.0
         wb[1:-1] = np.maximum(wb[1:-1], _X_MIN * ref)
-        starts.append(
-            shortest_scaling(
-                path, evaluate, opts, KnotLaw(tuple(knots), tuple(wb)), counter
-            )
+        shapes.append((tuple(float(v) for v in wb), w.orientation))
+    starts = [
+        shortest_scaling(path, evaluate, opts, KnotLaw(tuple(knots), wb), counter)
+        for wb, _o in shapes
+    ]
+    if free:
+        # zero tilt (above), the starts' own, the given ones, and the compensation
+        # tilt of the best untilted start, projected on the orientation splines
+        top = min(starts, key=lambda le: le[1].duration)[0]
+        extra = [
+            *(o for _wb, o in shapes if o is not None),
+            *orientations,
+            *(
+                compensation_orientation(
+                    path,
+                    tray,
+                    top if r is None else bound.scaled(1.0 / r**2),
+                    opts,
+                    k,
+                )
+                for k, r in ORIENTATION_WARM
+            ),
+        ]
+        for o in extra:
+            if len(o) != n_o:
+                msg = f"orientation warm start has {len(o)} coefficients, not {n_o}"
+                raise LimitError(msg)
+            for wb, _o in shapes:
+                try:
+                    starts.append(
+                        shortest_scaling(
+                            path,
+                            evaluate,
+                            opts,
+                            KnotLaw(tuple(knots), wb, tuple(o)),
+                            counter,
+                        )
+                    )
+                except LimitError:
+                    continue
+    starts = [
+        (le[0], le[1])
+        if not free or le[0].orientation is not None
+        else (
+            KnotLaw(le[0].knots, le[0].b, zero),
+            le[1],
         )
+        for le in starts
+    ]
     best = min(starts, key=lambda le: le[1].duration)
     log.info("OCP warm start: %.3f s", best[1].duration)
     A, c = _kinematic_rows(
@@ -475,13 +583,15 @@ def ocp_optimize(
 
     # variables y = log(b / b_ref): the quasi-static peaks grow like a power of b,
     # so log(peak) is close to linear in y and the SLSQP linearisation holds
+    # with a free orientation the variables are (y, orientation coefficients)
     def law_of(y: NDArray[np.float64]) -> KnotLaw:
-        b = np.concatenate([[0.0], np.exp(y) * ref, [0.0]])
-        return KnotLaw(tuple(knots), tuple(float(v) for v in b))
+        b = np.concatenate([[0.0], np.exp(y[: n - 2]) * ref, [0.0]])
+        o = tuple(float(v) for v in y[n - 2 :]) if free else None
+        return KnotLaw(tuple(knots), tuple(float(v) for v in b), o)
 
     def note(y: NDArray[np.float64], ev: Evaluation) -> NDArray[np.float64]:
         g = _log_margins(ev, lim, margin)
-        if opts.tilt is not None:
+        if opts.tilt is not None or free:
             # the tilt's wrist motion is not in the linear rows: the sampled
             # kinematic margin joins the constraint
             worst = max(ev.speed_ratio, ev.accel_ratio, 1e-6)
@@ -515,19 +625,31 @@ def ocp_optimize(
         return J
 
     def fun(y: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
-        x = np.exp(y)
+        x = np.exp(y[: n - 2])
         b = np.concatenate([[0.0], x * ref, [0.0]])
         total, g = _duration_and_grad(b, ds)
-        return total, g[1:-1] * ref * x
+        return total, np.concatenate([g[1:-1] * ref * x, np.zeros(n_o)])
 
     y_lo, y_hi = math.log(_X_MIN), math.log(10.0)
-    y0 = np.log(np.clip(np.asarray(best[0].b)[1:-1] / ref, _X_MIN, 10.0))
-    if opts.ocp_solver == "cobyla":
-        # derivative-free, with its own trust region (rhobeg in log s_dot^2); one
-        # model call per point
-        def kin(y: NDArray[np.float64]) -> NDArray[np.float64]:
-            return np.atleast_1d(float(((c - Ai @ np.exp(y)) / c).min()))
+    ob = opts.orientation_bound
 
+    def variables(law: KnotLaw) -> NDArray[np.float64]:
+        y = np.log(np.clip(np.asarray(law.b)[1:-1] / ref, _X_MIN, 10.0))
+        o = np.clip(np.asarray(law.orientation or (), dtype=np.float64), -ob, ob)
+        return np.concatenate([y, o])
+
+    y0 = variables(best[0])
+    box = [(y_lo, y_hi)] * (n - 2) + [(-ob, ob)] * n_o
+    if opts.ocp_solver == "cobyla":
+        # derivative-free, with its own trust region (rhobeg in log s_dot^2 and in
+        # rad of the orientation); one model call per point
+        def kin(y: NDArray[np.float64]) -> NDArray[np.float64]:
+            return np.atleast_1d(float(((c - Ai @ np.exp(y[: n - 2])) / c).min()))
+
+        # the linear rows hold for the untilted path only
+        cons = [{"type": "ineq", "fun": slosh}]
+        if not free:
+            cons.insert(0, {"type": "ineq", "fun": kin})
         start = y0
         for k in range(1 + opts.ocp_restarts):
             # each restart from the shortest feasible point so far, radius x 0.3
@@ -535,11 +657,8 @@ def ocp_optimize(
                 lambda y: fun(y)[0],
                 start,
                 method="COBYLA",
-                bounds=[(y_lo, y_hi)] * (n - 2),
-                constraints=[
-                    {"type": "ineq", "fun": kin},
-                    {"type": "ineq", "fun": slosh},
-                ],
+                bounds=box,
+                constraints=cons,
                 options={
                     "maxiter": opts.ocp_iterations,
                     "rhobeg": opts.ocp_trust_radius * 0.3**k,
@@ -547,8 +666,7 @@ def ocp_optimize(
                 },
             )
             if record:
-                top = min(record, key=lambda r: r[0])[1]
-                start = np.log(np.clip(np.asarray(top.b)[1:-1] / ref, _X_MIN, 10.0))
+                start = variables(min(record, key=lambda r: r[0])[1])
     else:
         res = minimize(
             fun,

@@ -414,6 +414,24 @@ class DesignOptions:
         acceleration has a bounded angular acceleration; the law gets ``2 *
         law_smoothing`` longer. Their taps are positive, so the law stays on the
         path.
+    orientation : {"path", "free"}
+        ``"path"`` (default): the tray keeps the path's orientation (or the
+        ``tilt`` compensation). ``"free"`` (``shape="ocp"``, no ``tilt``): the tray
+        tilts by two angles about its own ``x`` and ``y`` axes, each a clamped cubic
+        B-spline of the progress with ``orientation_knots`` free interior
+        coefficients and zero ends (:mod:`sloshlab.design.orientation`); the
+        coefficients are variables of the optimal control together with the law,
+        and the reported rigid-body bound with tilt is the same search without the
+        sloshing constraint.
+    orientation_knots : int
+        Free coefficients per axis of the free orientation (>= 1).
+    orientation_pivot : {"pendulum", "tcp", "flange", "wrist"}
+        Rotation centre of the free orientation: the containers' mode-1 mass
+        centroid (:func:`sloshlab.design.tilt.compensation_point`), the tray centre
+        (TCP), the flange centre or the wrist centre.
+    orientation_bound : float
+        Largest magnitude of an orientation coefficient [rad] (the angles stay
+        within it: a B-spline stays in its coefficients' hull).
     """
 
     model: str = "NL2"
@@ -450,6 +468,10 @@ class DesignOptions:
     tilt_pivot: str = "pendulum"
     spline_weights: int = 10
     tilt_knots: int = 0
+    orientation: str = "path"
+    orientation_knots: int = 4
+    orientation_pivot: str = "pendulum"
+    orientation_bound: float = 0.5
 
     def __post_init__(self) -> None:
         for m in (self.model, *self.check_models):
@@ -536,8 +558,36 @@ class DesignOptions:
         if self.tilt_free and (self.tilt is None or self.shape != "spline"):
             msg = "tilt_free needs a tilt (its start factor) and shape='spline'"
             raise ConfigError(msg)
+        self._check_orientation()
         if not (math.isfinite(self.law_smoothing) and self.law_smoothing >= 0):
             msg = f"law_smoothing must be >= 0 s, got {self.law_smoothing!r}"
+            raise ConfigError(msg)
+
+    def _check_orientation(self) -> None:
+        from sloshlab.design.orientation import PIVOTS
+
+        if self.orientation not in ("path", "free"):
+            msg = f"orientation must be 'path' or 'free', got {self.orientation!r}"
+            raise ConfigError(msg)
+        if self.orientation_pivot not in PIVOTS:
+            msg = (
+                f"orientation_pivot must be one of {', '.join(PIVOTS)}, got "
+                f"{self.orientation_pivot!r}"
+            )
+            raise ConfigError(msg)
+        if self.orientation_knots < 1:
+            msg = f"orientation_knots must be >= 1, got {self.orientation_knots!r}"
+            raise ConfigError(msg)
+        if not (math.isfinite(self.orientation_bound) and self.orientation_bound > 0):
+            msg = f"orientation_bound must be > 0 rad, got {self.orientation_bound!r}"
+            raise ConfigError(msg)
+        if self.orientation == "free" and (
+            self.shape != "ocp" or self.tilt is not None or self.ocp_solver != "cobyla"
+        ):
+            msg = (
+                "orientation='free' needs shape='ocp' (the knot law), the COBYLA "
+                "solver and no tilt compensation"
+            )
             raise ConfigError(msg)
 
     @property
@@ -708,6 +758,8 @@ def _realise(
     t = np.asarray(np.arange(S.shape[1]) * dt, dtype=np.float64)
     T = path.robot.fk(q) @ path.flange2tcp
     ok = [True] * len(cands)
+    if opts.orientation == "free":
+        return _oriented(path, cands, opts, t, S, q, T, lengths, tray)
     if opts.tilt is None:
         return _Realised(t, q, qd, qdd, T, lengths, ok)
     from sloshlab.design.tilt import compensation_point, tilted_joints, tilted_poses
@@ -733,13 +785,11 @@ def _realise(
             ],
             dtype=np.float64,
         )
-    pivot = None
-    if opts.tilt_pivot in ("wrist", "flange"):
-        from sloshlab.frames import invert_transforms
-
-        depth = path.robot.opw.c4 if opts.tilt_pivot == "wrist" else 0.0
-        wc = np.array([0.0, 0.0, -depth, 1.0])  # in the flange frame
-        pivot = (invert_transforms(path.flange2tcp) @ wc)[:3]
+    pivot = (
+        _arm_pivot(path, opts.tilt_pivot)
+        if opts.tilt_pivot in ("wrist", "flange")
+        else None
+    )
     Tt, angle, up_ok = tilted_poses(
         T, dt, compensation_point(tray), factors, opts.tilt_smoothing, pivot=pivot
     )
@@ -752,6 +802,58 @@ def _realise(
     return _Realised(
         t, qt, qd, qdd, T, lengths, [bool(x) for x in oks], np.asarray(angle)
     )
+
+
+def _arm_pivot(path: DesignPath, which: str) -> NDArray[np.float64]:
+    """Return the flange or the wrist centre in the tray (TCP) frame [m]."""
+    from sloshlab.frames import invert_transforms
+
+    depth = path.robot.opw.c4 if which == "wrist" else 0.0
+    wc = np.array([0.0, 0.0, -depth, 1.0])  # in the flange frame
+    return np.asarray((invert_transforms(path.flange2tcp) @ wc)[:3], dtype=np.float64)
+
+
+def _oriented(
+    path: DesignPath,
+    cands: Sequence[Law],
+    opts: DesignOptions,
+    t: NDArray[np.float64],
+    S: NDArray[np.float64],
+    q: NDArray[np.float64],
+    T: NDArray[np.float64],
+    lengths: list[int],
+    tray: Tray | None,
+) -> _Realised:
+    """Turn sampled candidates by their free orientation (``orientation="free"``).
+
+    Each candidate's ``orientation`` coefficients (none: zero tilt) turn the tray
+    about the declared pivot; the joints are solved by IK per sample and their rates
+    are central finite differences.
+    """
+    from sloshlab.design.orientation import orientation_angles, oriented_poses
+    from sloshlab.design.tilt import compensation_point, tilted_joints
+
+    dt = opts.dt
+    angles = np.zeros((*S.shape, 2))
+    for i, c in enumerate(cands):
+        if (co := getattr(c, "orientation", None)) is not None:
+            angles[i] = orientation_angles(co, S[i])
+    if opts.orientation_pivot == "pendulum":
+        if tray is None:
+            msg = "the pendulum pivot of the free orientation needs the tray"
+            raise ConfigError(msg)
+        pivot = compensation_point(tray)
+    elif opts.orientation_pivot == "tcp":
+        pivot = np.zeros(3)
+    else:
+        pivot = _arm_pivot(path, opts.orientation_pivot)
+    Tt, tilt = oriented_poses(T, angles, pivot)
+    qt, oks = tilted_joints(path.robot, path.flange2tcp, Tt, q, dt)
+    qd = np.gradient(qt, dt, axis=1)
+    qdd = np.zeros_like(qt)
+    qdd[:, 1:-1] = (qt[:, 2:] - 2.0 * qt[:, 1:-1] + qt[:, :-2]) / (dt * dt)
+    T = path.robot.fk(qt) @ path.flange2tcp
+    return _Realised(t, qt, qd, qdd, T, lengths, [bool(x) for x in oks], tilt)
 
 
 def evaluate_candidates(
@@ -1013,9 +1115,13 @@ class DesignResult:
         With ``options.tilt``: the shortest scaling of that law whose tilted motion
         respects the joint limits [s] (the tilt's lead and tail included), for
         ``shape="ocp"``. An upper estimate of the bound with tilt (the law's shape is
-        the untilted optimum's).
+        the untilted optimum's). With ``options.orientation == "free"``: the
+        shortest knot law with the orientation free under the joint limits alone
+        (the same COBYLA search as the optimum, no sloshing constraint; a local
+        search, so an upper estimate of that bound).
     tilt_angle : ndarray, shape (n,) or None
-        Tilt of the tray from the untilted pose [rad], with ``options.tilt``.
+        Tilt of the tray from the untilted pose [rad], with ``options.tilt`` or the
+        free orientation.
     """
 
     candidate: Law
@@ -1103,8 +1209,28 @@ def optimize_motion(
             rigid_tilt = shortest_scaling(path, evaluate_kin, opts, bound_law, counter)[
                 1
             ].duration
+        free_bound: KnotLaw | None = None
+        if opts.orientation == "free":
+            # the rigid-body bound with the orientation free: the same search,
+            # joint limits alone
+            def evaluate_kin_o(laws: Sequence[KnotLaw]) -> list[Evaluation]:
+                return evaluate_candidates(path, tray, laws, opts, sloshing=False)
+
+            free_bound = ocp_optimize(
+                path, tray, evaluate_kin_o, opts, [bound_law], bound_law, counter
+            )[0]
+            rigid_tilt = free_bound.duration(opts.dt)
         # warm starts: the rigid-body law and the thesis' FIR law (both scaled)
-        thesis = _shortest(path, tray, opts, (0.5, 0.5), (None, 0.0), counter)
+        # (the untilted one: it is the unshaped baseline too, and its unit-time
+        # kinematic probe would break IK continuity)
+        thesis = _shortest(
+            path,
+            tray,
+            replace(opts, orientation="path"),
+            (0.5, 0.5),
+            (None, 0.0),
+            counter,
+        )
         s, sd, _ = thesis[0].profile(opts.dt)
         knots = np.asarray(bound_law.knots)
         warm = [bound_law, knot_law_from_profile(s, sd, knots)]
@@ -1112,7 +1238,10 @@ def optimize_motion(
         if opts.ocp_warm_fir:
             # and the FIR ratio optimum (differential evolution)
             r = optimize_motion(
-                path, tray, replace(opts, shape="optimise"), baseline=False
+                path,
+                tray,
+                replace(opts, shape="optimise", orientation="path"),
+                baseline=False,
             )
             counter.n += r.n_evaluations
             fir = (r.candidate, r.evaluation)
@@ -1122,6 +1251,8 @@ def optimize_motion(
         def evaluate(laws: Sequence[KnotLaw]) -> list[Evaluation]:
             return evaluate_candidates(path, tray, laws, opts)
 
+        if free_bound is not None:
+            warm.append(free_bound)
         best = ocp_optimize(path, tray, evaluate, opts, warm, bound_law, counter)
         if fir is not None and fir[1].duration < best[1].duration:
             best = fir
@@ -1243,6 +1374,7 @@ def optimize_motion(
                     opts,
                     exp_filter=False,
                     tilt=None,
+                    orientation="path",
                     tilt_free=False,
                     tilt_knots=0,
                     law_smoothing=0.0,

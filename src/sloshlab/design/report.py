@@ -252,6 +252,28 @@ def write_outputs(
             else float(np.degrees(np.abs(ang).max())),
             "rigid_body_bound_with_tilt_s": result.rigid_body_bound_tilt,
         }
+    summary["orientation"] = None
+    if opts.orientation == "free":
+        ang = result.tilt_angle
+        co = getattr(cand, "orientation", None)
+        summary["orientation"] = {
+            "mode": "free",
+            # what was free: two tilt angles about the tray's own x and y axes,
+            # clamped cubic B-splines of the progress, zero at both ends
+            "knots_per_axis": opts.orientation_knots,
+            "pivot": opts.orientation_pivot,
+            "bound_deg": float(np.degrees(opts.orientation_bound)),
+            "coefficients_deg": None
+            if co is None
+            else {
+                "about_x": [float(np.degrees(x)) for x in co[: len(co) // 2]],
+                "about_y": [float(np.degrees(x)) for x in co[len(co) // 2 :]],
+            },
+            "max_tilt_deg": None
+            if ang is None
+            else float(np.degrees(np.abs(ang).max())),
+            "rigid_body_bound_free_orientation_s": result.rigid_body_bound_tilt,
+        }
     if sweep is not None:
         summary["robustness_sweep"] = {
             "n_variants": len(sweep),
@@ -293,6 +315,17 @@ def _report(s: dict[str, Any]) -> str:
             + (
                 f"; rigid-body bound with this tilt: {rbt:.3f} s (optimum is {100 * (dur / rbt - 1):.1f} % above)"
                 if rbt is not None
+                else ""
+            )
+        )
+    ori = s.get("orientation")
+    if ori is not None:
+        rbo = ori["rigid_body_bound_free_orientation_s"]
+        lines.append(
+            f"* free orientation: {ori['knots_per_axis']} coefficients per axis, pivot {ori['pivot']}, max tilt {ori['max_tilt_deg']:.2f} deg"
+            + (
+                f"; rigid-body bound with the orientation free: {rbo:.3f} s (optimum is {100 * (dur / rbo - 1):.1f} % above)"
+                if rbo is not None
                 else ""
             )
         )
