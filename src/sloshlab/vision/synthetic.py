@@ -10,8 +10,11 @@ in the other. It models
 * a transparent cylindrical container (wall absorption darkens its silhouettes) in front
   of a white backdrop and on a grey base;
 * a dyed liquid whose free surface is the plane ``z = h0 + a x + b y`` in the container
-  frame (a plane through the axis keeps the volume), with Beer-Lambert absorption per
-  colour channel along each ray's path through the liquid, supersampled;
+  frame (a plane through the axis keeps the volume) or, with
+  ``SurfaceMotion(shape="bessel")``, the first antisymmetric sloshing mode
+  ``z = h0 + (a x + b y) J1(xi r / R) / (J1(xi) r / R)`` with the same contact line
+  (flat across the wall), with Beer-Lambert absorption per colour channel along each
+  ray's path through the liquid, supersampled;
 * sensor noise, an optional lighting ramp (per-channel gain that changes in time) and
   H.264 compression;
 * an audio scene (room noise, a hum sweep, claps) heard by both cameras, each with its
@@ -30,7 +33,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -93,7 +96,7 @@ class SurfaceMotion:
     The surface plane is ``z = h0 + a(t) x + b(t) y`` (container frame) with
     ``a = A e^{-s/tau} sin(2 pi f s)``, ``b = B e^{-s/tau} sin(2 pi f s + phase)``,
     ``s = t - t_start`` (zero before ``t_start``). The peak height above rest is
-    ``eta = R sqrt(a^2 + b^2)``.
+    ``eta = R sqrt(a^2 + b^2)``, on the wall, for both shapes.
 
     Parameters
     ----------
@@ -107,6 +110,11 @@ class SurfaceMotion:
         Decay time constant [s].
     phase : float
         Phase of ``b`` relative to ``a`` [rad].
+    shape : {"plane", "bessel"}
+        ``"plane"``: the tilting plane. ``"bessel"``: the first antisymmetric mode
+        ``z = h0 + (a x + b y) J1(xi r / R) / (J1(xi) r / R)``, ``xi = 1.8412`` (the first
+        zero of ``J1'``), which has the plane's contact line on the wall and is flat
+        across it, as a real liquid's first mode.
     """
 
     t_start: float = 1.0
@@ -114,6 +122,7 @@ class SurfaceMotion:
     frequency: float = 3.0
     decay: float = 2.5
     phase: float = 1.1
+    shape: Literal["plane", "bessel"] = "plane"
 
     def slopes(self, t: npt.ArrayLike) -> NDArray[np.float64]:
         """Surface slopes ``(a, b)``, shape ``(n, 2)``, at master times ``t`` (n,) [s]."""
@@ -260,6 +269,10 @@ class _CameraScene:
     ]  # (n*ss2, 3) entry point into the inner cylinder (container)
     p_out: NDArray[np.float64]  # (n*ss2, 3) exit point
     ss2: int
+    # shape="bessel": samples along each chord, (x B, y B, z) of each, (n*ss2, k) float32
+    bessel: (
+        tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.float32]] | None
+    ) = None
 
 
 _BACKDROP = 228.0
@@ -409,22 +422,67 @@ def _build_scene_impl(
     return _CameraScene(static, dyn_pix, base, p_in, p_out, ss2)
 
 
-def _render(
-    scene: _CameraScene, rig: SyntheticRig, slopes: tuple[float, float]
+#: XI_11, the first zero of J1' (the first antisymmetric mode's radial wavenumber).
+_XI_11 = 1.8411837813406593
+#: Chord samples of the Bessel surface's path in the liquid (piecewise linear between).
+_BESSEL_SAMPLES = 33
+
+
+def _below_fraction(
+    gi: NDArray[np.float64], go: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    a, b = slopes
-    h0 = rig.fill_height
-    gi = scene.p_in[:, 2] - h0 - a * scene.p_in[:, 0] - b * scene.p_in[:, 1]
-    go = scene.p_out[:, 2] - h0 - a * scene.p_out[:, 0] - b * scene.p_out[:, 1]
-    seg = np.linalg.norm(scene.p_out - scene.p_in, axis=1)
+    """Fraction of a segment below the surface, from ``g = z - surface`` at its ends."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        cross = gi / (gi - go)  # fraction of the segment where the plane is crossed
+        cross = gi / (gi - go)  # fraction of the segment where the surface is crossed
     frac = np.where(
         (gi <= 0) & (go <= 0),
         1.0,
         np.where((gi > 0) & (go > 0), 0.0, np.where(gi <= 0, cross, 1.0 - cross)),
     )
-    L = seg * np.clip(np.nan_to_num(frac), 0.0, 1.0)
+    return np.asarray(np.clip(np.nan_to_num(frac), 0.0, 1.0), dtype=np.float64)
+
+
+def _bessel_samples(
+    scene: _CameraScene, radius: float
+) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.float32]]:
+    """``(x B(r), y B(r), z)`` at ``_BESSEL_SAMPLES`` points along each chord (cached)."""
+    if scene.bessel is None:
+        from scipy.special import j1
+
+        s = np.linspace(0.0, 1.0, _BESSEL_SAMPLES, dtype=np.float32)
+        pi, po = scene.p_in.astype(np.float32), scene.p_out.astype(np.float32)
+        p = pi[:, None, :] + s[None, :, None] * (po - pi)[:, None, :]
+        rho = np.hypot(p[..., 0], p[..., 1]) / radius
+        with np.errstate(invalid="ignore", divide="ignore"):
+            shape = np.where(
+                rho > 1e-6,
+                j1(_XI_11 * rho) / (np.maximum(rho, 1e-6) * j1(_XI_11)),
+                _XI_11 / (2.0 * j1(_XI_11)),
+            ).astype(np.float32)
+        scene.bessel = (p[..., 0] * shape, p[..., 1] * shape, p[..., 2])
+    return scene.bessel
+
+
+def _render(
+    scene: _CameraScene,
+    rig: SyntheticRig,
+    slopes: tuple[float, float],
+    shape: Literal["plane", "bessel"] = "plane",
+) -> NDArray[np.float64]:
+    a, b = slopes
+    h0 = rig.fill_height
+    seg = np.linalg.norm(scene.p_out - scene.p_in, axis=1)
+    if shape == "bessel":
+        xb, yb, zb = _bessel_samples(scene, rig.radius)
+        g = (zb - np.float32(h0) - np.float32(a) * xb - np.float32(b) * yb).astype(
+            np.float64
+        )
+        frac = _below_fraction(g[:, :-1], g[:, 1:]).mean(axis=1)
+    else:
+        gi = scene.p_in[:, 2] - h0 - a * scene.p_in[:, 0] - b * scene.p_in[:, 1]
+        go = scene.p_out[:, 2] - h0 - a * scene.p_out[:, 0] - b * scene.p_out[:, 1]
+        frac = _below_fraction(gi, go)
+    L = seg * frac
     col = scene.base * np.exp(
         -L.reshape(-1, scene.ss2, 1) * _ALPHA_LIQUID[None, None, :]
     )
@@ -647,7 +705,7 @@ def write_synthetic_experiment(
             tm = t_frames[k] + t_shift
             s = motion.slopes([tm])[0]
             img = (
-                _render(scene, rig, (float(s[0]), float(s[1])))
+                _render(scene, rig, (float(s[0]), float(s[1])), motion.shape)
                 * gain(tm)[None, None, :]
             )
             img += noise_pool[int(rng.integers(len(noise_pool)))]
