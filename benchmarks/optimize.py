@@ -16,6 +16,10 @@ Needs the lab data (``SLOSHLAB_SHARED`` or ../shared). Run:
 The tilt case (issue 13, Session 3): ``--shape spline --tilt 0.5 --tilt-smoothing-s
 0.04 --check-model P6D`` (multimode optimised, P6D in the constraint; the smooth law of
 :mod:`sloshlab.design.spline`, the tilt of :mod:`sloshlab.design.tilt`).
+
+The free orientation (issue 13, Session 4): ``--shape ocp --orientation free
+--orientation-pivot tcp`` (multimode optimised; :mod:`sloshlab.design.orientation`).
+The multimode and P6D peaks of the optimum are printed re-predicted from its joints.
 """
 
 from __future__ import annotations
@@ -38,7 +42,7 @@ from sloshlab.design import (
 from sloshlab.design.optimize import Candidate
 from sloshlab.design.report import moving_part, reference_peaks
 from sloshlab.robots import get_robot
-from sloshlab.sloshing.tray import lab_tray_2025
+from sloshlab.sloshing.tray import lab_tray_2025, predict_trays, tray_motions_batch
 from sloshlab.trajectory.io import read_joint_csv
 
 REPO = Path(__file__).resolve().parents[1]
@@ -69,6 +73,9 @@ def main() -> None:
         help="tilt compensation factor in [0, 1] (default: no tilt)",
     )
     ap.add_argument("--tilt-smoothing-s", type=float, default=0.05)
+    ap.add_argument("--orientation", default="path", choices=["path", "free"])
+    ap.add_argument("--orientation-knots", type=int, default=4)
+    ap.add_argument("--orientation-pivot", default="pendulum")
     ap.add_argument("--model", default=None, help="default: NL2, multimode with --tilt")
     ap.add_argument(
         "--check-model",
@@ -81,6 +88,7 @@ def main() -> None:
     tray = lab_tray_2025()
     jt = read_joint_csv(ARC)
     path = DesignPath.from_joints(robot, moving_part(jt.q), tray.flange2tcp)
+    turned = args.tilt is not None or args.orientation == "free"
     opts = DesignOptions(
         shape="trapezoidal" if args.quick else args.shape,
         ocp_knots=args.ocp_knots,
@@ -90,12 +98,15 @@ def main() -> None:
         tilt_knots=args.tilt_knots,
         tilt=args.tilt,
         tilt_smoothing=args.tilt_smoothing_s,
-        model=args.model or ("multimode" if args.tilt is not None else "NL2"),
+        model=args.model or ("multimode" if turned else "NL2"),
         check_models=tuple(
             args.check_model
             if args.check_model is not None
-            else (() if args.tilt is not None else ("multimode",))
+            else (() if turned else ("multimode",))
         ),
+        orientation=args.orientation,
+        orientation_knots=args.orientation_knots,
+        orientation_pivot=args.orientation_pivot,
     )
     # warm-up (numba compilation) and the unit of work
     cands = [Candidate((1.0 + 0.05 * k, 0.5, 0.5)) for k in range(8)]
@@ -140,6 +151,13 @@ def main() -> None:
     )
     for m, p in res.predictions.items():
         print(f"  optimum  {m:9s} peaks [mm]: {np.round(p.peaks * 1e3, 2).tolist()}")
+    # independent of the constraint models: from the optimum's joints (FK)
+    q = np.vstack([res.q, np.repeat(res.q[-1:], int(round(opts.settle / opts.dt)), 0)])
+    t = np.arange(q.shape[0]) * opts.dt
+    ms = tray_motions_batch(t, (robot.fk(q) @ tray.flange2tcp)[None], tray)
+    for m in ("multimode", "P6D"):
+        pk = predict_trays(ms, tray, m)[0].peaks
+        print(f"  from its joints {m:9s} [mm]: {np.round(pk * 1e3, 2).tolist()}")
     for m, pk in lab["peaks_mm"].items():
         print(f"  lab's arc {m:9s} peaks [mm]: {np.round(pk, 2).tolist()}")
     if prof is not None:
