@@ -847,13 +847,29 @@ def _oriented(
         pivot = np.zeros(3)
     else:
         pivot = _arm_pivot(path, opts.orientation_pivot)
-    Tt, tilt = oriented_poses(T, angles, pivot)
-    qt, oks = tilted_joints(path.robot, path.flange2tcp, Tt, q, dt)
+    # where no candidate is turned (the rest after the laws) the joints are the
+    # nominal ones: IK and FK only up to the last turned sample
+    turned = np.flatnonzero(np.abs(angles).max(axis=(0, 2)) > 0.0)
+    if turned.size == 0:
+        qd = np.gradient(q, dt, axis=1)
+        qdd = np.zeros_like(q)
+        qdd[:, 1:-1] = (q[:, 2:] - 2.0 * q[:, 1:-1] + q[:, :-2]) / (dt * dt)
+        return _Realised(
+            t, q, qd, qdd, T, lengths, [True] * len(cands), np.zeros(S.shape)
+        )
+    m = min(int(turned[-1]) + 2, S.shape[1])
+    Tt, tilt = oriented_poses(T[:, :m], angles[:, :m], pivot)
+    qm, oks = tilted_joints(path.robot, path.flange2tcp, Tt, q[:, :m], dt)
+    qt = q.copy()
+    qt[:, :m] = qm
     qd = np.gradient(qt, dt, axis=1)
     qdd = np.zeros_like(qt)
     qdd[:, 1:-1] = (qt[:, 2:] - 2.0 * qt[:, 1:-1] + qt[:, :-2]) / (dt * dt)
-    T = path.robot.fk(qt) @ path.flange2tcp
-    return _Realised(t, qt, qd, qdd, T, lengths, [bool(x) for x in oks], tilt)
+    T = T.copy()
+    T[:, :m] = path.robot.fk(qm) @ path.flange2tcp
+    full = np.zeros(S.shape)
+    full[:, :m] = tilt
+    return _Realised(t, qt, qd, qdd, T, lengths, [bool(x) for x in oks], full)
 
 
 def evaluate_candidates(

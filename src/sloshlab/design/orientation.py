@@ -79,7 +79,7 @@ def orientation_angles(coeffs: npt.ArrayLike, s: npt.ArrayLike) -> NDArray[np.fl
     Returns
     -------
     ndarray, shape (..., 2)
-        ``(alpha, beta)``; zero at ``s = 0`` and ``s = 1``.
+        ``(alpha, beta)``; exactly zero at ``s = 0`` and ``s = 1``.
     """
     from scipy.interpolate import BSpline
 
@@ -88,6 +88,8 @@ def orientation_angles(coeffs: npt.ArrayLike, s: npt.ArrayLike) -> NDArray[np.fl
     deg = min(DEGREE, full.shape[1] - 1)
     x = np.clip(np.asarray(s, dtype=np.float64), 0.0, 1.0)
     out = np.stack([BSpline(knots, full[k], deg)(x) for k in range(2)], axis=-1)
+    # exactly upright at the ends (the rest before and after the motion)
+    out[(x <= 0.0) | (x >= 1.0)] = 0.0
     return np.asarray(out, dtype=np.float64)
 
 
