@@ -1,0 +1,92 @@
+"""The lab's arc with a free tray orientation, end to end, checked from the written joints.
+
+``--shape ocp --orientation free --orientation-pivot tcp``: the knot law and two
+tilt-angle B-splines of the progress, optimised together under the joint limits and
+multimode (the issue target's model). The target (<= 1.564 s) is not reached
+(docs/notes/issue-13.md, Session 4): this pins what is reached. The peaks are
+re-predicted from ``joints.csv`` alone (FK -> tray poses -> container motions ->
+models), and the joints' finite-difference accelerations are checked against the
+limits: the knot law's jumps in ``s_ddot`` do not break them with a tilt that is
+smooth in ``s``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sloshlab.robots import get_robot
+from sloshlab.robots.checks import check_joint_trajectory
+from sloshlab.sloshing.tray import lab_tray_2025, predict_trays, tray_motions_batch
+from sloshlab.trajectory.io import read_joint_csv
+from tests.optimize.conftest import run_optimize
+
+ARC = "motions/multicontainer_2025/TO_arc_0.015eta_lim_4containers_180_deg.csv"
+DT = 0.002
+
+
+def test_lab_arc_with_a_free_orientation_is_pinned_and_holds_from_the_written_joints(
+    tmp_path: Path, matrix_dir: Path
+) -> None:
+    """Measured 1.788 s (spline law with compensation tilt, multimode only: 1.956 s).
+
+    The lab's motion is 1.842 s, exceeds 15 mm under multimode and breaks q1's a_max
+    by 1.13x; the rigid-body bound is 1.474 s, with or without the free orientation.
+    """
+    tray_file = Path(__file__).resolve().parents[2] / "examples/trays/lab_2025.yaml"
+    out = tmp_path / "arc"
+    code, s = run_optimize(
+        [
+            str(matrix_dir / ARC),
+            "--joints",
+            "--tray",
+            str(tray_file),
+            "--eta-lim-mm",
+            "15",
+            "--shape",
+            "ocp",
+            "--orientation",
+            "free",
+            "--orientation-pivot",
+            "tcp",
+        ],
+        out,
+    )
+    assert code == 0
+    assert s["model"] == "multimode" and s["check_models"] == []
+    dur = s["duration_s"]
+    # the pin: measured 1.788 s + 1 %; the target 1.564 s is missed
+    assert dur <= 1.806
+    rb = s["rigid_body_bound_s"]
+    assert 1.40 < rb < 1.52 and dur >= rb
+    ori = s["orientation"]
+    assert ori["mode"] == "free" and ori["pivot"] == "tcp"
+    assert ori["knots_per_axis"] == 4
+    assert len(ori["coefficients_deg"]["about_x"]) == 4
+    assert len(ori["coefficients_deg"]["about_y"]) == 4
+    assert 3.0 < ori["max_tilt_deg"] < 29.0
+    assert ori["rigid_body_bound_free_orientation_s"] <= rb + 1e-9
+    assert s["unshaped_duration_s"] > dur
+    # independent: from the written joints only
+    robot = get_robot("smartsix")
+    tray = lab_tray_2025()
+    jt = read_joint_csv(out / "joints.csv")
+    assert jt.t[-1] == pytest.approx(dur)
+    rep = check_joint_trajectory(
+        robot, jt.t, jt.q, safety_factor=1.0, acceleration="fail"
+    )
+    assert rep.ok, rep.failures  # position, speed and acceleration limits kept
+    q = np.vstack([jt.q, np.repeat(jt.q[-1:], int(round(1.5 / DT)), axis=0)])
+    t = np.arange(q.shape[0]) * DT
+    T = robot.fk(q) @ tray.flange2tcp
+    ms = tray_motions_batch(t, T[None], tray)
+    peaks = predict_trays(ms, tray, "multimode")[0].peaks
+    assert peaks.max() <= 0.015 - 0.0005 + 1e-5, peaks
+    reported = [c["peaks_mm_by_model"]["multimode"] for c in s["containers"]]
+    np.testing.assert_allclose(peaks * 1e3, reported, rtol=0.01)
+    # the tray really turns, and is upright (as the path) at both ends
+    tilt = np.degrees(np.arccos(np.clip(T[: jt.t.shape[0], 2, 2], -1, 1)))
+    assert float(np.abs(tilt - tilt[0]).max()) > 3.0
+    assert abs(float(tilt[-1] - tilt[0])) < 0.5
