@@ -225,6 +225,7 @@ def _camera_pass_impl(
     from sloshlab.vision.cameras import estimate_marker_pose, read_marker_pose
     from sloshlab.vision.segment import (
         THESIS_THRESHOLDS,
+        FrameEdges,
         LiquidSegmenter,
         calibrate_thresholds,
     )
@@ -298,8 +299,7 @@ def _camera_pass_impl(
     tops: list[tuple[float, float]] = []
     areas: list[int] = []
 
-    def consume(t: float, roi_img: NDArray[np.uint8]) -> None:
-        fe = seg(roi_img)
+    def consume(t: float, fe: FrameEdges) -> None:
         ts.append(t)
         edges.append(fe.edge_rows)
         tops.append(fe.top)
@@ -308,10 +308,15 @@ def _camera_pass_impl(
 
     try:
         for t, img in rest_rois:
-            consume(t, img)
+            consume(t, seg(img))
         rest_rois.clear()
-        for t, fr in frames:
-            consume(t, conv(fr))
+        if seeds is not None:
+            # only the pixels the edges depend on are converted (the same result)
+            for t, fr in frames:
+                consume(t, seg.segment(conv.crop(fr)))
+        else:
+            for t, fr in frames:
+                consume(t, seg(conv(fr)))
     finally:
         bar.close()
     return _CameraTrack(

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,6 +34,7 @@ __all__ = [
     "HsvThresholds",
     "LiquidSegmenter",
     "THESIS_THRESHOLDS",
+    "CropSource",
     "calibrate_thresholds",
 ]
 
@@ -43,6 +44,13 @@ REFERENCE_GREY = 200.0
 
 #: Rows above and below the first liquid row over which the profile edge is summed.
 PROFILE_ROWS = (3, 3)
+
+#: Crop rows above the previous frame's highest liquid row from which a frame is
+#: segmented first (see :meth:`LiquidSegmenter.segment`).
+BAND_ROWS = 16
+
+#: Rows over which the closing (5x1 dilation then erosion) reaches.
+_CLOSE_REACH = 4
 
 
 @functools.cache
@@ -231,6 +239,7 @@ class LiquidSegmenter:
         self.thresholds = thresholds
         self.origin = (int(origin[0]), int(origin[1]))
         self._close: NDArray[np.uint8] | None = None
+        self._last_top: int | None = None  # previous frame's highest liquid row
         self._ref_idx = None if reference is None else np.flatnonzero(reference.ravel())
         if self._ref_idx is not None and self._ref_idx.size > 512:
             # an evenly spread subset is enough for a median, and 5x cheaper
@@ -271,8 +280,12 @@ class LiquidSegmenter:
         norm: NDArray[np.uint8],
         rows: NDArray[np.intp],
         cols: NDArray[np.intp],
+        offset: int = 0,
     ) -> NDArray[np.float64]:
         """Sub-pixel edge row (crop rows) from the colour profile around ``rows``.
+
+        ``norm`` holds the crop's rows from ``offset`` down, ``rows`` are its rows; the
+        result is in the crop's rows.
 
         Each pixel's colour is decoded to linear light (``transfer="srgb"``), where a
         pixel that sees both is the mixture of backdrop and liquid. Its liquid fraction
@@ -297,13 +310,19 @@ class LiquidSegmenter:
         f = np.clip(px @ k - k0, 0.0, 1.0)
         # rows outside the crop: backdrop above, liquid below
         f = np.where(inside, f, (rr >= h).astype(np.float64))
-        return np.asarray((rows - up) - 0.5 + (1.0 - f).sum(axis=0), dtype=np.float64)
+        return np.asarray(
+            (rows + offset - up) - 0.5 + (1.0 - f).sum(axis=0), dtype=np.float64
+        )
 
     def reference_color(self, roi: NDArray[np.uint8]) -> NDArray[np.float64]:
         """Median BGR colour of the reference region in a crop, shape (3,)."""
         if self._ref_idx is None:
             return np.full(3, np.nan)
-        px = roi.reshape(-1, 3)[self._ref_idx]
+        return self._median_color(roi.reshape(-1, 3)[self._ref_idx])
+
+    @staticmethod
+    def _median_color(px: NDArray[np.uint8]) -> NDArray[np.float64]:
+        """Median of each channel of ``px``, shape (n, 3) -> (3,)."""
         # np.median(px, axis=0), bit for bit: the mean of the two middle values (the
         # middle one for an odd count), without np.median's per-call overhead
         n = px.shape[0]
@@ -324,17 +343,6 @@ class LiquidSegmenter:
         cv2 = _cv2()
         ref = np.maximum(self.reference_color(roi), 1.0)
         return np.asarray(cv2.transform(roi, np.diag(REFERENCE_GREY / ref)))
-
-    def _normalized_cols(
-        self, roi: NDArray[np.uint8], a: int, b: int
-    ) -> NDArray[np.uint8]:
-        """:meth:`normalized` of the crop's columns ``a:b`` (the gains from the whole crop)."""
-        part = roi[:, a:b]
-        if not self.thresholds.normalize:
-            return part
-        cv2 = _cv2()
-        ref = np.maximum(self.reference_color(roi), 1.0)
-        return np.asarray(cv2.transform(part, np.diag(REFERENCE_GREY / ref)))
 
     def hsv(self, roi: NDArray[np.uint8]) -> NDArray[np.uint8]:
         """Return the lighting-normalised HSV of a crop.
@@ -358,58 +366,133 @@ class LiquidSegmenter:
 
     def __call__(self, roi: NDArray[np.uint8]) -> FrameEdges:
         """Segment one crop (BGR uint8) and return its upper edge."""
-        cv2 = _cv2()
-        h, w = roi.shape[:2]
-        x0, y0 = self.origin
         if self._seeds is not None:
-            if self._seeds.size != w:
-                msg = f"seeds has {self._seeds.size} columns, the crop {w}"
-                raise ConfigError(msg)
-            # only the seed columns' span is segmented: the colour conversions and the
-            # threshold work pixel by pixel, the closing column by column (a 5x1
-            # kernel), so the other columns cannot change the result
-            a, b = self._span
-            if a == b:
-                return FrameEdges(np.full(w, np.nan, np.float32), (np.nan, np.nan), 0)
-            norm = self._normalized_cols(roi, a, b)
+            return self.segment(_ArrayCrop(roi))
+        cv2 = _cv2()
+        w = roi.shape[1]
+        x0, y0 = self.origin
+        norm = self.normalized(roi)
+        hsv = self._hsv(norm)
+        m = cv2.inRange(hsv, self._lo, self._hi)
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
+        if n <= 1:
+            return FrameEdges(np.full(w, np.nan, np.float32), (np.nan, np.nan), 0)
+        k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+        blob = labels == k
+        has = blob.any(axis=0)
+        r = blob.argmax(axis=0)
+        cols = np.flatnonzero(has)
+        rows = r[cols]
+        area = int(stats[k, cv2.CC_STAT_AREA])
+        return self._edges(norm, hsv, rows, cols, cols, 0, w, area)
+
+    def segment(self, crop: CropSource) -> FrameEdges:
+        """Segment one crop given by its source (seeded segmenters only).
+
+        The same result as ``self(roi)`` for the crop ``roi`` that ``crop`` stands for,
+        converting only the pixels the result depends on (see :class:`CropSource`).
+
+        Only the seed columns' span is segmented: the colour conversions and the
+        threshold work pixel by pixel, the closing column by column (a 5x1 kernel), so
+        the other columns cannot change the result. Only the rows from
+        :data:`BAND_ROWS` above the previous frame's highest liquid row down are
+        segmented first; a column's edge there is exact when it lies at least 4 rows
+        below the band's top (the closing reaches 4 rows). If any seeded column's edge
+        lies higher, or none was found in the previous frame, the whole span is
+        segmented, so the band changes the time taken, never the result.
+        """
+        if self._seeds is None:
+            msg = "segment() needs a segmenter with seed columns"
+            raise ConfigError(msg)
+        w = self._seeds.size
+        if crop.width != w:
+            msg = f"seeds has {w} columns, the crop {crop.width}"
+            raise ConfigError(msg)
+        a, b = self._span
+        if a == b:
+            return FrameEdges(np.full(w, np.nan, np.float32), (np.nan, np.nan), 0)
+        from sloshlab.vision._segment_kernel import (
+            median_gains,
+            seeded_runs,
+            threshold_edges,
+        )
+
+        cv2 = _cv2()
+        h = crop.height
+        gains = None
+        if self.thresholds.normalize and self._ref_idx is not None:
+            gains = median_gains(crop.pixels(self._ref_idx), REFERENCE_GREY)
+        r0 = 0 if self._last_top is None else max(self._last_top - BAND_ROWS, 0)
+        if h - r0 < 2 * _CLOSE_REACH + 1:
+            r0 = 0
+        if self._close is None:
+            self._close = np.ones((5, 1), np.uint8)
+        seeds = self._seeds[a:b]
+        local_buf = np.empty(b - a, np.intp)
+        rows_buf = np.empty(b - a, np.int64)
+        while True:
+            part = crop.block(r0, a, b)
+            norm = part if gains is None else np.asarray(cv2.transform(part, gains))
             hsv = self._hsv(norm)
             m = cv2.inRange(hsv, self._lo, self._hi)
-            if self._close is None:
-                self._close = np.ones((5, 1), np.uint8)
-            mc = cv2.morphologyEx(m, cv2.MORPH_CLOSE, self._close) > 0
-            ok = self._seeds[a:b] & mc[-1]
-            gaps = ~mc[::-1]  # from the bottom up
-            first_gap = np.where(gaps.any(axis=0), gaps.argmax(axis=0), h)
-            local = np.flatnonzero(ok)  # columns of the span
-            rows = h - first_gap[local]  # top row of the run connected to the bottom
-            area = int(first_gap[local].sum())
-            if local.size == 0:
+            mc = cv2.morphologyEx(m, cv2.MORPH_CLOSE, self._close)
+            # per seeded column whose bottom is liquid: the top row of the run
+            # connected to the bottom (0: the whole column)
+            n, top_b, col_sum, col_count, row_sum = seeded_runs(
+                mc, seeds, local_buf, rows_buf
+            )
+            if n == 0:
+                self._last_top = None
                 return FrameEdges(np.full(w, np.nan, np.float32), (np.nan, np.nan), 0)
-            cols = local + a
+            if r0 == 0 or top_b > _CLOSE_REACH:
+                break
+            r0 = 0  # an edge near the band's top: segment the whole span
+        local, rows_b = local_buf[:n], rows_buf[:n]
+        top_row = top_b + r0
+        self._last_top = top_row
+        area = n * h - (row_sum + n * r0)
+        x0, y0 = self.origin
+        st = self.step
+        c0 = 0.5 * (st - 1)
+        if self._profile is not None:
+            edge = np.full(w, np.nan, np.float32)
+            sub = self._profile_edge(norm, rows_b, local, r0)
+            edge[local + a] = y0 + st * sub + c0
         else:
-            norm = self.normalized(roi)
-            hsv = self._hsv(norm)
-            m = cv2.inRange(hsv, self._lo, self._hi)
-            n, labels, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
-            if n <= 1:
-                return FrameEdges(np.full(w, np.nan, np.float32), (np.nan, np.nan), 0)
-            k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-            blob = labels == k
-            has = blob.any(axis=0)
-            r = blob.argmax(axis=0)
-            cols = np.flatnonzero(has)
-            rows = r[cols]
-            area = int(stats[k, cv2.CC_STAT_AREA])
-            local = cols
+            edge = np.full(w, np.nan, np.float32)
+            thr = np.float32(self.thresholds.s_min)
+            threshold_edges(hsv[..., 1], rows_b, local, r0, thr, y0, st, c0, a, edge)
+        top_u = x0 + st * ((col_sum + col_count * a) / col_count) + c0
+        top = (top_u, y0 + st * float(top_row) + c0)
+        return FrameEdges(edge, top, area)
+
+    def _edges(
+        self,
+        norm: NDArray[np.uint8],
+        hsv: NDArray[np.uint8],
+        rows_b: NDArray[np.int64],
+        local: NDArray[np.intp],
+        cols: NDArray[np.intp],
+        r0: int,
+        w: int,
+        area: int,
+    ) -> FrameEdges:
+        """Return the frame's edges from the first liquid row ``rows_b`` of each column.
+
+        ``norm`` and ``hsv`` hold the crop's rows from ``r0`` down and the columns
+        ``local`` index them; ``cols`` are the crop's columns, ``rows_b + r0`` its rows.
+        """
+        x0, y0 = self.origin
+        rows = rows_b + r0
         edge = np.full(w, np.nan, np.float32)
         if self._profile is not None:
-            sub = self._profile_edge(norm, rows, local)
+            sub = self._profile_edge(norm, rows_b, local, r0)
         else:
             s = hsv[..., 1]
             thr = float(self.thresholds.s_min)
             above = np.maximum(rows - 1, 0)
-            s1 = s[rows, local].astype(np.float32)
-            s0 = s[above, local].astype(np.float32)
+            s1 = s[rows_b, local].astype(np.float32)
+            s0 = s[above - r0, local].astype(np.float32)
             den = s1 - s0
             frac = np.where(den > 0, (thr - s0) / np.where(den > 0, den, 1.0), 0.5)
             sub = above + np.clip(frac, 0.0, 1.0) * (rows - above)
@@ -420,6 +503,48 @@ class LiquidSegmenter:
         top_cols = cols[rows == top_row]
         top = (x0 + st * float(top_cols.mean()) + c0, y0 + st * float(top_row) + c0)
         return FrameEdges(edge, top, area)
+
+
+class CropSource(Protocol):
+    """A crop whose pixels are converted on demand (see :meth:`LiquidSegmenter.segment`).
+
+    ``block(r0, c0, c1)`` returns the crop's rows ``r0:`` and columns ``c0:c1`` (BGR
+    uint8, shape ``(height - r0, c1 - c0, 3)``), ``pixels(index)`` the BGR of the crop
+    pixels at flat indices ``index`` (shape ``(n, 3)``): the same values as slicing the
+    whole converted crop.
+    """
+
+    @property
+    def height(self) -> int:
+        """Crop rows."""
+        ...
+
+    @property
+    def width(self) -> int:
+        """Crop columns."""
+        ...
+
+    def block(self, r0: int, c0: int, c1: int) -> NDArray[np.uint8]:
+        """BGR of rows ``r0:``, columns ``c0:c1``."""
+        ...
+
+    def pixels(self, index: NDArray[np.intp]) -> NDArray[np.uint8]:
+        """BGR of the pixels at flat indices ``index``, shape (n, 3)."""
+        ...
+
+
+class _ArrayCrop:
+    """A :class:`CropSource` over a converted crop."""
+
+    def __init__(self, roi: NDArray[np.uint8]) -> None:
+        self._roi = roi
+        self.height, self.width = int(roi.shape[0]), int(roi.shape[1])
+
+    def block(self, r0: int, c0: int, c1: int) -> NDArray[np.uint8]:
+        return self._roi[r0:, c0:c1]
+
+    def pixels(self, index: NDArray[np.intp]) -> NDArray[np.uint8]:
+        return self._roi.reshape(-1, 3)[index]
 
 
 def calibrate_thresholds(

@@ -22,6 +22,7 @@ from sloshlab.errors import DataFileError
 
 __all__ = [
     "AudioTrack",
+    "FrameCrop",
     "RoiConverter",
     "frame_gray",
     "iter_frames",
@@ -118,7 +119,11 @@ def probe_video(path: str | Path) -> VideoInfo:
 
 
 def _plane(frame: Any, i: int, h: int, w: int) -> NDArray[np.uint8]:
-    pl = frame.planes[i]
+    return _plane_of(frame.planes[i], h, w)
+
+
+def _plane_of(pl: Any, h: int, w: int) -> NDArray[np.uint8]:
+    """Return a (h, w) view of one plane of a decoded frame (``frame.planes[i]``)."""
     buf = np.frombuffer(pl, np.uint8)
     return buf[: pl.line_size * h].reshape(h, pl.line_size)[:, :w]
 
@@ -206,34 +211,113 @@ class RoiConverter:
         self._y = self._flat[: h * w].reshape(h, w)
         self._u = self._flat[h * w : h * w * 5 // 4].reshape(h // 2, w // 2)
         self._v = self._flat[h * w * 5 // 4 :].reshape(h // 2, w // 2)
+        self._pix_key: tuple[Any, tuple[int, int, int], Any] | None = None
+        #: ``(rows, columns)`` of the converted region.
+        self.shape = (h // 2, w // 2) if self.half else (h, w)
+
+    def _check(self, fr: Any) -> None:
+        x0, y0, x1, y1 = self.roi
+        W, H = fr.width, fr.height
+        if x1 > W or y1 > H:
+            msg = f"region {self.roi} is outside the {W}x{H} frame"
+            raise DataFileError(msg)
+
+    def _half_ycc(
+        self, fr: Any, r0: int, r1: int, c0: int, c1: int
+    ) -> NDArray[np.uint8]:
+        """Full-range YCrCb of the half-resolution region's rows r0:r1, columns c0:c1."""
+        cv2 = _cv2()
+        x0, y0 = self.roi[:2]
+        W, H = fr.width, fr.height
+        planes = fr.planes  # each read of .planes builds the plane objects again
+        y = cv2.resize(
+            _plane_of(planes[0], H, W)[
+                y0 + 2 * r0 : y0 + 2 * r1, x0 + 2 * c0 : x0 + 2 * c1
+            ],
+            (c1 - c0, r1 - r0),
+            interpolation=cv2.INTER_AREA,
+        )
+        ry, rx = y0 // 2, x0 // 2
+        cr = _plane_of(planes[2], H // 2, W // 2)[ry + r0 : ry + r1, rx + c0 : rx + c1]
+        cb = _plane_of(planes[1], H // 2, W // 2)[ry + r0 : ry + r1, rx + c0 : rx + c1]
+        if fr.format.name == "yuvj420p":
+            # cv2.merge is several times slower on strided views than on copies
+            cr, cb = np.ascontiguousarray(cr), np.ascontiguousarray(cb)
+        else:
+            # the range expansion per plane (single-channel tables are several
+            # times cheaper than one three-channel table on the merged image)
+            y = cv2.LUT(y, self._lut_y)
+            cr = cv2.LUT(cr, self._lut_c)
+            cb = cv2.LUT(cb, self._lut_c)
+        return np.asarray(cv2.merge([y, cr, cb]))
+
+    def block(self, fr: Any, r0: int, c0: int, c1: int) -> NDArray[np.uint8]:
+        """BGR pixels of the region's rows ``r0:`` and columns ``c0:c1``.
+
+        The same values as ``self(fr)[r0:, c0:c1]``, shape ``(h - r0, c1 - c0, 3)``
+        (region pixels, at half resolution if :attr:`half`), for a fraction of the
+        work when the block is small: on 4:2:0 frames at half resolution each output
+        pixel depends only on its own 2x2 luma block and chroma sample.
+        """
+        if self.half and fr.format.name in ("yuv420p", "yuvj420p"):
+            cv2 = _cv2()
+            self._check(fr)
+            hh = self._ycc.shape[0]
+            ycc = self._half_ycc(fr, r0, hh, c0, c1)
+            return np.asarray(cv2.cvtColor(ycc, cv2.COLOR_YCrCb2BGR))
+        return np.asarray(self(fr)[r0:, c0:c1])
+
+    def pixels(self, fr: Any, index: NDArray[np.intp]) -> NDArray[np.uint8]:
+        """BGR of the region pixels at flat indices ``index``, shape (n, 3).
+
+        The same values as ``self(fr).reshape(-1, 3)[index]``; at half resolution on
+        4:2:0 frames only those pixels are converted.
+        """
+        if not (self.half and fr.format.name in ("yuv420p", "yuvj420p")):
+            return np.asarray(self(fr).reshape(-1, 3)[index])
+        cv2 = _cv2()
+        self._check(fr)
+        planes = fr.planes  # each read of .planes builds the plane objects again
+        sizes = (planes[0].line_size, planes[1].line_size, planes[2].line_size)
+        key = self._pix_key
+        if key is None or key[0] is not index or key[1] != sizes:
+            # flat offsets into the planes' buffers: the 2x2 luma blocks side by side
+            # in a (2, 2n) strip, the chroma samples in (1, n)
+            hw = self._ycc.shape[1]
+            i, j = np.divmod(np.asarray(index, np.intp), hw)
+            x0, y0 = self.roi[:2]
+            yr = (y0 + 2 * i)[None, :, None] + np.arange(2)[:, None, None]
+            yc = (x0 + 2 * j)[None, :, None] + np.arange(2)[None, None, :]
+            y_at = (yr * sizes[0] + yc).reshape(2, -1)
+            cb_at = ((y0 // 2 + i) * sizes[1] + x0 // 2 + j)[None, :]
+            cr_at = ((y0 // 2 + i) * sizes[2] + x0 // 2 + j)[None, :]
+            key = (index, sizes, (y_at, cb_at, cr_at))
+            self._pix_key = key
+        y_at, cb_at, cr_at = key[2]
+        ys = np.frombuffer(planes[0], np.uint8).take(y_at)
+        y = cv2.resize(ys, (cb_at.shape[1], 1), interpolation=cv2.INTER_AREA)
+        cr = np.frombuffer(planes[2], np.uint8).take(cr_at)
+        cb = np.frombuffer(planes[1], np.uint8).take(cb_at)
+        if fr.format.name != "yuvj420p":
+            y = cv2.LUT(y, self._lut_y)
+            cr = cv2.LUT(cr, self._lut_c)
+            cb = cv2.LUT(cb, self._lut_c)
+        ycc = cv2.merge([y, cr, cb])
+        return np.asarray(cv2.cvtColor(ycc, cv2.COLOR_YCrCb2BGR)).reshape(-1, 3)
+
+    def crop(self, fr: Any) -> FrameCrop:
+        """Return the region of a frame, converted on demand (see :class:`FrameCrop`)."""
+        return FrameCrop(self, fr)
 
     def __call__(self, fr: Any) -> NDArray[np.uint8]:
         """BGR pixels of the region of a decoded frame, shape (h, w, 3)."""
         cv2 = _cv2()
         x0, y0, x1, y1 = self.roi
         W, H = fr.width, fr.height
-        if x1 > W or y1 > H:
-            msg = f"region {self.roi} is outside the {W}x{H} frame"
-            raise DataFileError(msg)
+        self._check(fr)
         if fr.format.name in ("yuv420p", "yuvj420p") and self.half:
             hh, hw = self._ycc.shape[:2]
-            y = cv2.resize(
-                _plane(fr, 0, H, W)[y0:y1, x0:x1],
-                (hw, hh),
-                interpolation=cv2.INTER_AREA,
-            )
-            cr = _plane(fr, 2, H // 2, W // 2)[y0 // 2 : y1 // 2, x0 // 2 : x1 // 2]
-            cb = _plane(fr, 1, H // 2, W // 2)[y0 // 2 : y1 // 2, x0 // 2 : x1 // 2]
-            if fr.format.name == "yuvj420p":
-                # cv2.merge is several times slower on strided views than on copies
-                cr, cb = np.ascontiguousarray(cr), np.ascontiguousarray(cb)
-            else:
-                # the range expansion per plane (single-channel tables are several
-                # times cheaper than one three-channel table on the merged image)
-                y = cv2.LUT(y, self._lut_y)
-                cr = cv2.LUT(cr, self._lut_c)
-                cb = cv2.LUT(cb, self._lut_c)
-            ycc = cv2.merge([y, cr, cb])
+            ycc = self._half_ycc(fr, 0, hh, 0, hw)
             return np.asarray(cv2.cvtColor(ycc, cv2.COLOR_YCrCb2BGR))
         if fr.format.name in ("yuv420p", "yuvj420p"):
             self._y[:] = _plane(fr, 0, H, W)[y0:y1, x0:x1]
@@ -252,6 +336,34 @@ class RoiConverter:
                 interpolation=cv2.INTER_AREA,
             )
         return np.asarray(bgr)
+
+
+class FrameCrop:
+    """The region of one decoded frame, converted to BGR on demand.
+
+    A :class:`~sloshlab.vision.segment.CropSource`: :meth:`block` and :meth:`pixels`
+    return the same values as slicing ``converter(frame)``, converting only what is
+    asked for.
+
+    Attributes
+    ----------
+    height, width : int
+        Size of the converted region [region pixels].
+    """
+
+    __slots__ = ("_conv", "_fr", "height", "width")
+
+    def __init__(self, converter: RoiConverter, fr: Any) -> None:
+        self._conv, self._fr = converter, fr
+        self.height, self.width = converter.shape
+
+    def block(self, r0: int, c0: int, c1: int) -> NDArray[np.uint8]:
+        """BGR of the region's rows ``r0:`` and columns ``c0:c1``."""
+        return self._conv.block(self._fr, r0, c0, c1)
+
+    def pixels(self, index: NDArray[np.intp]) -> NDArray[np.uint8]:
+        """BGR of the region pixels at flat indices ``index``, shape (n, 3)."""
+        return self._conv.pixels(self._fr, index)
 
 
 def iter_gray_frames(
