@@ -235,12 +235,16 @@ def test_band_gives_the_whole_span_profile_edge() -> None:
 def test_median_gains_are_numpys_median(
     n: int, seed: int, span: tuple[int, int]
 ) -> None:
-    from sloshlab.vision._segment_kernel import median_gains
+    from sloshlab.vision._segment_kernel import median_color, median_gains
 
     rng = np.random.default_rng(seed)
     px = rng.integers(*span, (n, 3), endpoint=True, dtype=np.uint8)
-    want = np.diag(200.0 / np.maximum(np.median(px, axis=0), 1.0))
+    med = np.median(px, axis=0)
+    np.testing.assert_array_equal(median_color(px), med)
+    want = np.diag(200.0 / np.maximum(med, 1.0))
     np.testing.assert_array_equal(median_gains(px, 200.0), want)
+    strided = np.repeat(px, 2, axis=0)[::2]  # a view, as a boolean-mask gather is not
+    np.testing.assert_array_equal(median_color(strided), med)
 
 
 @pytest.mark.parametrize("half", [True, False])

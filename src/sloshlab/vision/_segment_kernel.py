@@ -13,25 +13,24 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["median_gains", "seeded_runs", "threshold_edges"]
+__all__ = ["median_color", "median_gains", "seeded_runs", "threshold_edges"]
 
 
 @njit(cache=True)
-def median_gains(px: NDArray[np.uint8], grey: float) -> NDArray[np.float64]:
-    """Return ``diag(grey / max(median(px, axis=0), 1))``, shape (3, 3).
+def median_color(px: NDArray[np.uint8]) -> NDArray[np.float64]:
+    """Return ``numpy.median(px, axis=0)`` of (n, 3) uint8 pixels, n >= 1, shape (3,).
 
-    ``px`` is (n, 3) uint8 with n >= 1; the median of an even count is the mean of the
-    two middle values, as :func:`numpy.median` takes it.
+    The median of an even count is the mean of the two middle values, as
+    :func:`numpy.median` takes it.
     """
     n = px.shape[0]
-    out = np.zeros((3, 3))
+    out = np.empty(3)
     hist = np.zeros(256, np.int64)
+    lo_rank, hi_rank = (n - 1) // 2, n // 2  # the middle ranks (0-based)
     for c in range(3):
         hist[:] = 0
         for i in range(n):
             hist[px[i, c]] += 1
-        # the values of rank (n - 1) // 2 and n // 2 (0-based)
-        lo_rank, hi_rank = (n - 1) // 2, n // 2
         lo = hi = -1
         seen = 0
         for v in range(256):
@@ -41,8 +40,20 @@ def median_gains(px: NDArray[np.uint8], grey: float) -> NDArray[np.float64]:
             if seen > hi_rank:
                 hi = v
                 break
-        med = float(hi) if n % 2 else (float(lo) + float(hi)) / 2.0
-        out[c, c] = grey / max(med, 1.0)
+        out[c] = float(hi) if n % 2 else (float(lo) + float(hi)) / 2.0
+    return out
+
+
+@njit(cache=True)
+def median_gains(px: NDArray[np.uint8], grey: float) -> NDArray[np.float64]:
+    """Return ``diag(grey / max(median(px, axis=0), 1))``, shape (3, 3).
+
+    ``px`` is (n, 3) uint8 with n >= 1 (see :func:`median_color`).
+    """
+    med = median_color(px)
+    out = np.zeros((3, 3))
+    for c in range(3):
+        out[c, c] = grey / max(med[c], 1.0)
     return out
 
 

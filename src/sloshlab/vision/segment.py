@@ -591,6 +591,8 @@ def calibrate_thresholds(
         If the masks are empty or the liquid is not distinguishable from the background
         (no dye, wrong container position in ``setup.yaml``, wrong camera).
     """
+    from sloshlab.vision._segment_kernel import median_color
+
     cv2 = _cv2()
     if not rest_rois:
         msg = f"{source}: no rest frames to calibrate the segmentation"
@@ -608,8 +610,9 @@ def calibrate_thresholds(
     col_liq, col_bg = [], []
     for roi in rest_rois:
         norm = probe.normalized(roi)
-        col_liq.append(np.median(norm[liquid], axis=0))
-        col_bg.append(np.median(norm[background], axis=0))
+        # np.median(..., axis=0), the same values
+        col_liq.append(median_color(norm[liquid]))
+        col_bg.append(median_color(norm[background]))
         hsv = cv2.cvtColor(norm, cv2.COLOR_BGR2HSV)
         hs.append(hsv[..., 0][liquid])
         ss.append(hsv[..., 1][liquid])

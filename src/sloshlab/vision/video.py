@@ -430,6 +430,34 @@ class AudioTrack:
     t0: float
 
 
+#: numpy types of FFmpeg's planar float sample formats.
+_PLANAR_FLOAT: dict[str, type[np.floating[Any]]] = {
+    "fltp": np.float32,
+    "dblp": np.float64,
+}
+
+
+def _mono(fr: Any) -> NDArray[np.float64]:
+    """Mono samples of one audio frame (the mean of its channels), float64."""
+    a = fr.to_ndarray()
+    if a.dtype.kind in "iu":
+        a = a.astype(np.float64) / float(np.iinfo(a.dtype).max)
+    a = np.asarray(a, dtype=np.float64)
+    if fr.format.is_planar:
+        return np.asarray(a.mean(axis=0), dtype=np.float64)
+    return np.asarray(
+        a.reshape(-1, len(fr.layout.channels)).mean(axis=1), dtype=np.float64
+    )
+
+
+def _mix_planar(planar: list[list[NDArray[Any]]]) -> list[NDArray[np.float64]]:
+    """Mono chunks (the mean of the channels, float64) of planar frames."""
+    return [
+        np.asarray(np.asarray(np.array(ch), np.float64).mean(axis=0), np.float64)
+        for ch in planar
+    ]
+
+
 def read_audio(path: str | Path, *, max_duration: float | None = None) -> AudioTrack:
     """Decode the first audio stream of a video to mono float samples.
 
@@ -447,35 +475,50 @@ def read_audio(path: str | Path, *, max_duration: float | None = None) -> AudioT
             raise DataFileError(msg)
         st = c.streams.audio[0]
         fs = int(st.rate or 0)
-        chunks: list[NDArray[np.float64]] = []
+        # planar float frames: the channels' samples, converted and mixed at the end
+        # (the same values: each sample's channel mean does not depend on the frame)
+        planar: list[list[NDArray[Any]]] = []
+        chunks: list[NDArray[np.float64]] = []  # mono, frames of other formats
+        lengths: list[int] = []
         starts: list[int] = []
         t0: float | None = None
         for fr in c.decode(st):
-            a = fr.to_ndarray()
-            if a.dtype.kind in "iu":
-                a = a.astype(np.float64) / float(np.iinfo(a.dtype).max)
-            a = np.asarray(a, dtype=np.float64)
-            if fr.format.is_planar:
-                mono = a.mean(axis=0)
+            dtype = _PLANAR_FLOAT.get(fr.format.name)
+            n = int(fr.samples)
+            if dtype is not None and not chunks:
+                planar.append([np.frombuffer(p, dtype, count=n) for p in fr.planes])
             else:
-                mono = a.reshape(-1, len(fr.layout.channels)).mean(axis=1)
+                if planar:  # a change of format: mix what came before
+                    chunks.extend(_mix_planar(planar))
+                    planar.clear()
+                chunks.append(_mono(fr))
             fs = int(fr.sample_rate)
             pts, tb = fr.pts, fr.time_base
             if pts is not None and tb is not None:
                 # int / int is correctly rounded, as float(Fraction) is: the same value
                 t = pts * tb.numerator / tb.denominator
             else:
-                t = (t0 or 0.0) + sum(len(x) for x in chunks) / fs
+                t = (t0 or 0.0) + sum(lengths) / fs
             if t0 is None:
                 t0 = t
             starts.append(round((t - t0) * fs))
-            chunks.append(mono)
+            lengths.append(n)
             if max_duration is not None and (t - t0) > max_duration:
                 break
-    if not chunks or t0 is None or fs <= 0:
+    if not lengths or t0 is None or fs <= 0:
         msg = f"{path}: the audio track is empty"
         raise DataFileError(msg)
-    n = max(s + len(x) for s, x in zip(starts, chunks, strict=True))
+    if planar:  # then no frame of another format came (chunks is empty)
+        mono = np.array(
+            [np.concatenate(ch) for ch in zip(*planar, strict=True)], np.float64
+        ).mean(axis=0)
+        if all(
+            s == e for s, e in zip(starts, np.cumsum([0, *lengths[:-1]]), strict=True)
+        ):
+            # frames back to back (the usual case): the samples in order
+            return AudioTrack(np.asarray(mono, np.float64), fs, t0)
+        chunks = np.split(mono, np.cumsum(lengths[:-1]))
+    n = max(s + k for s, k in zip(starts, lengths, strict=True))
     out = np.zeros(n)
     for s, x in zip(starts, chunks, strict=True):
         out[s : s + len(x)] = x
