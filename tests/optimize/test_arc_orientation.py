@@ -15,16 +15,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pytest
 
-from sloshlab.robots import get_robot
-from sloshlab.robots.checks import check_joint_trajectory
 from sloshlab.sloshing.tray import lab_tray_2025, predict_trays, tray_motions_batch
-from sloshlab.trajectory.io import read_joint_csv
-from tests.optimize.conftest import run_optimize
-
-ARC = "motions/multicontainer_2025/TO_arc_0.015eta_lim_4containers_180_deg.csv"
-DT = 0.002
+from tests.optimize.conftest import run_lab_arc, written_tray_poses
 
 
 def test_lab_arc_with_a_free_orientation_is_pinned_and_holds_from_the_written_joints(
@@ -35,26 +28,12 @@ def test_lab_arc_with_a_free_orientation_is_pinned_and_holds_from_the_written_jo
     The lab's motion is 1.842 s, exceeds 15 mm under multimode and breaks q1's a_max
     by 1.13x; the rigid-body bound is 1.474 s, with or without the free orientation.
     """
-    tray_file = Path(__file__).resolve().parents[2] / "examples/trays/lab_2025.yaml"
     out = tmp_path / "arc"
-    code, s = run_optimize(
-        [
-            str(matrix_dir / ARC),
-            "--joints",
-            "--tray",
-            str(tray_file),
-            "--eta-lim-mm",
-            "15",
-            "--shape",
-            "ocp",
-            "--orientation",
-            "free",
-            "--orientation-pivot",
-            "tcp",
-        ],
+    s = run_lab_arc(
+        matrix_dir,
         out,
+        *("--shape", "ocp", "--orientation", "free", "--orientation-pivot", "tcp"),
     )
-    assert code == 0
     assert s["model"] == "multimode" and s["check_models"] == []
     dur = s["duration_s"]
     # the pin: measured 1.788 s + 1 %; the target 1.564 s is missed
@@ -69,24 +48,15 @@ def test_lab_arc_with_a_free_orientation_is_pinned_and_holds_from_the_written_jo
     assert 3.0 < ori["max_tilt_deg"] < 29.0
     assert ori["rigid_body_bound_free_orientation_s"] <= rb + 1e-9
     assert s["unshaped_duration_s"] > dur
-    # independent: from the written joints only
-    robot = get_robot("smartsix")
+    # independent: from the written joints only (FD joint check included)
     tray = lab_tray_2025()
-    jt = read_joint_csv(out / "joints.csv")
-    assert jt.t[-1] == pytest.approx(dur)
-    rep = check_joint_trajectory(
-        robot, jt.t, jt.q, safety_factor=1.0, acceleration="fail"
-    )
-    assert rep.ok, rep.failures  # position, speed and acceleration limits kept
-    q = np.vstack([jt.q, np.repeat(jt.q[-1:], int(round(1.5 / DT)), axis=0)])
-    t = np.arange(q.shape[0]) * DT
-    T = robot.fk(q) @ tray.flange2tcp
+    t, T, n = written_tray_poses(out, dur)
     ms = tray_motions_batch(t, T[None], tray)
     peaks = predict_trays(ms, tray, "multimode")[0].peaks
     assert peaks.max() <= 0.015 - 0.0005 + 1e-5, peaks
     reported = [c["peaks_mm_by_model"]["multimode"] for c in s["containers"]]
     np.testing.assert_allclose(peaks * 1e3, reported, rtol=0.01)
     # the tray really turns, and is upright (as the path) at both ends
-    tilt = np.degrees(np.arccos(np.clip(T[: jt.t.shape[0], 2, 2], -1, 1)))
+    tilt = np.degrees(np.arccos(np.clip(T[:n, 2, 2], -1, 1)))
     assert float(np.abs(tilt - tilt[0]).max()) > 3.0
     assert abs(float(tilt[-1] - tilt[0])) < 0.5

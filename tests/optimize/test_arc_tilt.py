@@ -11,16 +11,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pytest
 
-from sloshlab.robots import get_robot
-from sloshlab.robots.checks import check_joint_trajectory
 from sloshlab.sloshing.tray import lab_tray_2025, predict_trays, tray_motions_batch
-from sloshlab.trajectory.io import read_joint_csv
-from tests.optimize.conftest import run_optimize
-
-ARC = "motions/multicontainer_2025/TO_arc_0.015eta_lim_4containers_180_deg.csv"
-DT = 0.002
+from tests.optimize.conftest import run_lab_arc, written_tray_poses
 
 
 def test_lab_arc_with_tilt_is_pinned_and_holds_from_the_written_joints(
@@ -32,28 +25,13 @@ def test_lab_arc_with_tilt_is_pinned_and_holds_from_the_written_joints(
     without tilt under NL2 + multimode: 2.020 s); the lab's motion is 1.842 s and
     exceeds 15 mm under multimode and breaks q1's a_max by 1.13x.
     """
-    tray_file = Path(__file__).resolve().parents[2] / "examples/trays/lab_2025.yaml"
     out = tmp_path / "arc"
-    code, s = run_optimize(
-        [
-            str(matrix_dir / ARC),
-            "--joints",
-            "--tray",
-            str(tray_file),
-            "--eta-lim-mm",
-            "15",
-            "--shape",
-            "spline",
-            "--tilt",
-            "0.5",
-            "--tilt-smoothing-s",
-            "0.04",
-            "--check-model",
-            "P6D",
-        ],
+    s = run_lab_arc(
+        matrix_dir,
         out,
+        *("--shape", "spline", "--tilt", "0.5", "--tilt-smoothing-s", "0.04"),
+        *("--check-model", "P6D"),
     )
-    assert code == 0
     assert s["model"] == "multimode" and s["check_models"] == ["P6D"]
     dur = s["duration_s"]
     # the pin: measured 2.010 s (session 3c; 2.016 s before the smoothed-knot-law
@@ -64,25 +42,15 @@ def test_lab_arc_with_tilt_is_pinned_and_holds_from_the_written_joints(
     assert tl["factor"] == 0.5 and 3.0 < tl["max_tilt_deg"] < 25.0
     assert tl["rigid_body_bound_with_tilt_s"] <= dur + 1e-9
     # independent: from the written joints only
-    robot = get_robot("smartsix")
     tray = lab_tray_2025()
-    jt = read_joint_csv(out / "joints.csv")
-    assert jt.t[-1] == pytest.approx(dur)
-    rep = check_joint_trajectory(
-        robot, jt.t, jt.q, safety_factor=1.0, acceleration="fail"
-    )
-    assert rep.ok, rep.failures  # position, speed and acceleration limits kept
-    q = np.vstack([jt.q, np.repeat(jt.q[-1:], int(round(1.5 / DT)), axis=0)])
-    t = np.arange(q.shape[0]) * DT
-    ms = tray_motions_batch(t, (robot.fk(q) @ tray.flange2tcp)[None], tray)
+    t, T, n = written_tray_poses(out, dur)
+    ms = tray_motions_batch(t, T[None], tray)
     for model in ("multimode", "P6D"):
         peaks = predict_trays(ms, tray, model)[0].peaks
         assert peaks.max() <= 0.015 - 0.0005 + 1e-5, (model, peaks)
         reported = [c["peaks_mm_by_model"][model] for c in s["containers"]]
         np.testing.assert_allclose(peaks * 1e3, reported, rtol=0.01)
     # the tray really tilts: the written poses are not the untilted path's
-    tilt = np.degrees(
-        np.arccos(np.clip((robot.fk(jt.q) @ tray.flange2tcp)[:, 2, 2], -1, 1))
-    )
+    tilt = np.degrees(np.arccos(np.clip(T[:n, 2, 2], -1, 1)))
     start_tilt = tilt[0]
     assert float(np.abs(tilt - start_tilt).max()) > 3.0

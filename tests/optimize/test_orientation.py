@@ -21,10 +21,9 @@ from sloshlab.design.orientation import (
 from sloshlab.design.tilt import compensation_point
 from sloshlab.errors import ConfigError
 from sloshlab.frames import rot_x, rot_y, rot_z
-from sloshlab.robots import get_robot
 from sloshlab.robots.checks import check_joint_trajectory
 from sloshlab.sloshing.tray import lab_tray_2025
-from tests.optimize.conftest import Q_START, run_optimize
+from tests.optimize.conftest import run_optimize
 
 coef = st.lists(st.floats(-0.4, 0.4), min_size=2, max_size=12).filter(
     lambda c: len(c) % 2 == 0
@@ -102,14 +101,6 @@ def test_bad_coefficients_and_options_are_refused() -> None:
         DesignOptions(orientation_pivot="elbow")
     with pytest.raises(ConfigError, match="orientation_knots"):
         DesignOptions(orientation_knots=0)
-
-
-@pytest.fixture(scope="module")
-def short_path() -> DesignPath:
-    robot = get_robot("smartsix")
-    u = np.linspace(0.0, 1.0, 150)[:, None]
-    q = Q_START + u * np.array([-0.6, 0.0, 0.0, 0.0, 0.0, -0.4])
-    return DesignPath.from_joints(robot, q, lab_tray_2025().flange2tcp)
 
 
 def test_a_knot_law_with_a_free_orientation_has_bounded_joint_accelerations(

@@ -20,9 +20,7 @@ from sloshlab.design.tilt import (
 )
 from sloshlab.errors import ConfigError
 from sloshlab.frames import rot_z
-from sloshlab.robots import get_robot
 from sloshlab.sloshing.tray import lab_tray_2025, tray_motions_batch
-from tests.optimize.conftest import Q_START
 
 
 @settings(deadline=None)
@@ -112,14 +110,6 @@ def test_tilted_poses_cancel_the_lateral_apparent_gravity_at_the_point() -> None
     inward = -pc[mid, :2] / r
     lean = axis[:, :2] / np.linalg.norm(axis[:, :2], axis=1)[:, None]
     np.testing.assert_allclose(lean, inward, atol=1e-6)
-
-
-@pytest.fixture(scope="module")
-def short_path() -> DesignPath:
-    robot = get_robot("smartsix")
-    u = np.linspace(0.0, 1.0, 150)[:, None]
-    q = Q_START + u * np.array([-0.6, 0.0, 0.0, 0.0, 0.0, -0.4])
-    return DesignPath.from_joints(robot, q, lab_tray_2025().flange2tcp)
 
 
 def test_tilted_joints_reproduce_the_tilted_poses_the_models_receive(
