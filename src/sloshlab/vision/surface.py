@@ -32,6 +32,7 @@ from sloshlab.errors import ConfigError, ShapeError
 
 __all__ = [
     "PlaneFit",
+    "chord_samples",
     "edge_points",
     "fit_planes",
     "peak_from_planes",
@@ -152,12 +153,43 @@ _LAGUERRE = np.polynomial.laguerre.laggauss(8)
 _SILHOUETTE_SAMPLES = 49
 
 
+def chord_samples(
+    near: NDArray[np.float64], far: NDArray[np.float64], radius: float
+) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.float32]]:
+    """Bessel design terms at the silhouette search's points along each chord.
+
+    Parameters
+    ----------
+    near, far : ndarray, shape (n, p, 3)
+        Entry and exit points of each ray on the cylinder wall, container frame [m].
+    radius : float
+        Container radius ``R`` [m].
+
+    Returns
+    -------
+    xb, yb, z : ndarray, shape (n, p, k), float32
+        ``x B(r / R)``, ``y B(r / R)`` and ``z`` [m] at ``k`` evenly spaced points from
+        ``near`` to ``far``. They do not depend on the surface, so
+        :func:`fit_planes` computes them once for all its iterations.
+    """
+    sk = np.linspace(0.0, 1.0, _SILHOUETTE_SAMPLES)
+    p = near[..., None, :] + sk[:, None] * (far - near)[..., None, :]
+    sc = bessel_shape(np.hypot(p[..., 0], p[..., 1]) / radius)
+    return (
+        (p[..., 0] * sc).astype(np.float32),
+        (p[..., 1] * sc).astype(np.float32),
+        p[..., 2].astype(np.float32),
+    )
+
+
 def ray_mean_terms(
     near: NDArray[np.float64],
     far: NDArray[np.float64],
     coef: NDArray[np.float64],
     depth: float,
     radius: float,
+    samples: tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.float32]]
+    | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Design terms of the Bessel surface for edge rays whose edge is a mean free path.
 
@@ -187,6 +219,8 @@ def ray_mean_terms(
         Mean path in the liquid of an edge ray [m].
     radius : float
         Container radius ``R`` [m].
+    samples : tuple of ndarray, optional
+        :func:`chord_samples` of ``near, far`` (computed here if not given).
 
     Returns
     -------
@@ -204,12 +238,18 @@ def ray_mean_terms(
     with np.errstate(invalid="ignore", divide="ignore"):
         unit = chord / length[..., None]
     # the silhouette: the point of the chord furthest below the current surface
+    xb, yb, zb = chord_samples(near, far, radius) if samples is None else samples
+    n_s = xb.shape[-1]
+    un = use_near[..., 0]
     best_h = np.full(low.shape[:-1], -np.inf)
     best_s = np.zeros(low.shape[:-1])
-    for sk in np.linspace(0.0, 1.0, _SILHOUETTE_SAMPLES):
-        p = low + (sk * length)[..., None] * unit
-        sc = bessel_shape(np.hypot(p[..., 0], p[..., 1]) / radius)
-        h = c + (a * p[..., 0] + b * p[..., 1]) * sc - p[..., 2]
+    for k, sk in enumerate(np.linspace(0.0, 1.0, n_s)):
+        # the k-th point from the low wall point: from near, or from far backwards
+        j = n_s - 1 - k
+        xs = np.where(un, xb[..., k], xb[..., j])
+        ys = np.where(un, yb[..., k], yb[..., j])
+        zs = np.where(un, zb[..., k], zb[..., j])
+        h = c + a * xs + b * ys - zs
         h = np.where(np.isfinite(h), h, -np.inf)
         m = h > best_h + 1e-7
         best_h = np.where(m, h, best_h)
@@ -435,12 +475,14 @@ def fit_planes(
         raise ConfigError(msg)
     ray_mean = edge_rule == "ray_mean" and shape == "bessel" and depth is not None
     pts = []
+    samples = []
     for origin, dirs in cams:
         near, far, off = wall_intersections(origin, dirs, radius)
         keep = off < max_offset
         near[~keep] = np.nan
         far[~keep] = np.nan
         pts.append((np.asarray(origin, float), near, far))
+        samples.append(chord_samples(near, far, radius) if ray_mean else None)
     n = pts[0][1].shape[0]
     n_lev = len(pts) if levels == "camera" else 1
     # which level each point column belongs to: (n_cols_total, n_lev) one-hot
@@ -462,7 +504,9 @@ def fit_planes(
             ck[:, 0] = lev[:, k if n_lev > 1 else 0]
             if ray_mean:
                 assert depth is not None
-                xk, yk, zk = ray_mean_terms(near, far, ck, float(depth[k]), radius)
+                xk, yk, zk = ray_mean_terms(
+                    near, far, ck, float(depth[k]), radius, samples[k]
+                )
             else:
                 if depth is not None:
                     sel = edge_points(near, far, ck, float(depth[k]))
