@@ -48,6 +48,9 @@ def test_lab_arc_with_a_free_orientation_is_pinned_and_holds_from_the_written_jo
     assert 3.0 < ori["max_tilt_deg"] < 29.0
     assert ori["rigid_body_bound_free_orientation_s"] <= rb + 1e-9
     assert s["unshaped_duration_s"] > dur
+    report = (out / "report.md").read_text()
+    assert "* free orientation: 4 coefficients per axis, pivot tcp" in report
+    assert "rigid-body bound with the orientation free" in report
     # independent: from the written joints only (FD joint check included)
     tray = lab_tray_2025()
     t, T, n = written_tray_poses(out, dur)

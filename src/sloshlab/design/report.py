@@ -288,6 +288,16 @@ def write_outputs(
     return summary
 
 
+def _bound_clause(what: str, bound: float | None, dur: float) -> str:
+    """Return ``"; rigid-body bound with WHAT: ..."`` for a report line ("" without)."""
+    if bound is None:
+        return ""
+    return (
+        f"; rigid-body bound with {what}: {bound:.3f} s (optimum is "
+        f"{100 * (dur / bound - 1):.1f} % above)"
+    )
+
+
 def _report(s: dict[str, Any]) -> str:
     lines = ["# sloshlab optimize report", ""]
     dur = s["duration_s"]
@@ -312,22 +322,14 @@ def _report(s: dict[str, Any]) -> str:
         rbt = tl["rigid_body_bound_with_tilt_s"]
         lines.append(
             f"* tilt compensation: factor {tl['factor']:g}, smoothing {tl['smoothing_s']:g} s, max tilt {tl['max_tilt_deg']:.2f} deg"
-            + (
-                f"; rigid-body bound with this tilt: {rbt:.3f} s (optimum is {100 * (dur / rbt - 1):.1f} % above)"
-                if rbt is not None
-                else ""
-            )
+            + _bound_clause("this tilt", rbt, dur)
         )
     ori = s.get("orientation")
     if ori is not None:
         rbo = ori["rigid_body_bound_free_orientation_s"]
         lines.append(
             f"* free orientation: {ori['knots_per_axis']} coefficients per axis, pivot {ori['pivot']}, max tilt {ori['max_tilt_deg']:.2f} deg"
-            + (
-                f"; rigid-body bound with the orientation free: {rbo:.3f} s (optimum is {100 * (dur / rbo - 1):.1f} % above)"
-                if rbo is not None
-                else ""
-            )
+            + _bound_clause("the orientation free", rbo, dur)
         )
     refs = s.get("references", {})
     if "compare" in refs:
