@@ -69,3 +69,25 @@ def test_plane_method_meets_the_peak_target_on_a_bessel_surface(
     m = measure_experiment(bessel_take.directory)
     _, bias = _scores(m, bessel_take.eta(m.t))
     assert abs(bias) <= PEAK_TARGET
+
+
+def test_measure_cli_ray_mean_rule_meets_both_targets(
+    bessel_take: Any, tmp_path: Path
+) -> None:
+    import csv
+
+    from sloshlab.cli.main import main
+
+    out = tmp_path / "ray_mean.csv"
+    args = ["measure", str(bessel_take.directory), "-o", str(out), "--no-progress"]
+    args += ["--method", "model", "--transfer", "linear", "--edge-rule", "ray_mean"]
+    assert main(args) == 0
+    with out.open() as f:
+        rows = list(csv.DictReader(f))
+    t = np.array([float(r["t"]) for r in rows])
+    eta = np.array([float(r["eta"]) for r in rows])
+    ok = np.isfinite(eta)
+    truth = bessel_take.eta(t)
+    # measured: 0.169 mm, +0.7 % (the calibrated edge depth 0)
+    assert np.sqrt(np.mean((eta[ok] - truth[ok]) ** 2)) <= RMS_TARGET
+    assert abs(np.nanmax(eta) / truth.max() - 1.0) <= PEAK_TARGET

@@ -79,6 +79,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         "calibrated on the video (the depth at which the two cameras agree best)",
     )
     p.add_argument(
+        "--edge-rule",
+        choices=("point", "ray_mean"),
+        default="point",
+        help="--method model, --shape bessel: fit the surface through the point at the "
+        "edge depth along each edge ray (default), or make its mean height along the "
+        "ray's exponential path equal the ray's, from the ray's silhouette (ray_mean)",
+    )
+    p.add_argument(
         "--thresholds",
         choices=("calibrated", "thesis"),
         default="calibrated",
@@ -116,6 +124,7 @@ def _run(args: argparse.Namespace) -> int:
         shape=args.shape,
         transfer=args.transfer,
         edge_depth=None if args.edge_depth_mm is None else args.edge_depth_mm * 1e-3,
+        edge_rule=args.edge_rule,
         setup_name=args.setup,
         progress=not args.no_progress and sys.stderr.isatty(),
         on_stage=stage,
