@@ -428,6 +428,48 @@ def shortest_scaling(
     raise LimitError(msg)
 
 
+def cobyla_restarts(
+    objective: Callable[[NDArray[np.float64]], float],
+    start: NDArray[np.float64],
+    bounds: Callable[[NDArray[np.float64]], list[tuple[float, float]]],
+    constraints: list[dict[str, object]],
+    opts: DesignOptions,
+    restart_from: Callable[[], NDArray[np.float64] | None],
+    name: str,
+) -> NDArray[np.float64]:
+    """COBYLA from ``start``, then ``opts.ocp_restarts`` times from ``restart_from()``.
+
+    Each run has its own ``opts.ocp_iterations`` budget and ``0.3`` times the previous
+    trust radius (``opts.ocp_trust_radius`` first); ``bounds(start)`` gives each
+    run's box, ``restart_from()`` the next start (None: the last run's start again).
+
+    Returns
+    -------
+    ndarray
+        The last run's final point.
+    """
+    from scipy.optimize import minimize
+
+    for k in range(1 + opts.ocp_restarts):
+        res = minimize(
+            objective,
+            start,
+            method="COBYLA",
+            bounds=bounds(start),
+            constraints=constraints,
+            options={
+                "maxiter": opts.ocp_iterations,
+                "rhobeg": opts.ocp_trust_radius * 0.3**k,
+                "tol": 1e-3,
+            },
+        )
+        log.info("%s COBYLA: %s (%d evaluations)", name, res.message, res.nfev)
+        nxt = restart_from()
+        if nxt is not None:
+            start = nxt
+    return np.asarray(res.x, dtype=np.float64)
+
+
 def compensation_orientation(
     path: DesignPath, tray: Tray, law: KnotLaw, opts: DesignOptions, factor: float
 ) -> tuple[float, ...]:
@@ -650,23 +692,16 @@ def ocp_optimize(
         cons = [{"type": "ineq", "fun": slosh}]
         if not free:
             cons.insert(0, {"type": "ineq", "fun": kin})
-        start = y0
-        for k in range(1 + opts.ocp_restarts):
-            # each restart from the shortest feasible point so far, radius x 0.3
-            res = minimize(
-                lambda y: fun(y)[0],
-                start,
-                method="COBYLA",
-                bounds=box,
-                constraints=cons,
-                options={
-                    "maxiter": opts.ocp_iterations,
-                    "rhobeg": opts.ocp_trust_radius * 0.3**k,
-                    "tol": 1e-3,
-                },
-            )
-            if record:
-                start = variables(min(record, key=lambda r: r[0])[1])
+        # each restart from the shortest feasible point so far, radius x 0.3
+        x_last = cobyla_restarts(
+            lambda y: fun(y)[0],
+            y0,
+            lambda _y: box,
+            cons,
+            opts,
+            lambda: variables(min(record, key=lambda r: r[0])[1]) if record else None,
+            "OCP",
+        )
     else:
         res = minimize(
             fun,
@@ -689,12 +724,11 @@ def ocp_optimize(
                 float(slosh(y).min()),
             ),
         )
-    log.info("%s: %s (%d evaluations)", opts.ocp_solver, res.message, res.nfev)
+        log.info("SLSQP: %s (%d evaluations)", res.message, res.nfev)
+        x_last = np.asarray(res.x)
     cands = [(best[1].duration, best[0], best[1]), *record]
     try:  # the last iterate, scaled to the feasibility boundary
-        last = shortest_scaling(
-            path, evaluate, opts, law_of(np.asarray(res.x)), counter
-        )
+        last = shortest_scaling(path, evaluate, opts, law_of(x_last), counter)
         cands.append((last[1].duration, last[0], last[1]))
     except LimitError:
         pass

@@ -296,9 +296,7 @@ def spline_optimize(
     LimitError
         No warm start has a feasible scaling.
     """
-    from scipy.optimize import minimize
-
-    from sloshlab.design.ocp import shortest_scaling
+    from sloshlab.design.ocp import cobyla_restarts, shortest_scaling
 
     starts: list[tuple[SplineLaw, Evaluation]] = []
     for w in warm:
@@ -354,26 +352,20 @@ def spline_optimize(
             x = np.append(x, float(k if k is not None else 0.0))
         return x
 
-    start = x_of(best[0])
-    for k in range(1 + opts.ocp_restarts):
-        res = minimize(
-            lambda x: math.exp(float(x[0])),
-            start,
-            method="COBYLA",
-            bounds=[(start[0] - 1.5, start[0] + 0.5)]
+    cobyla_restarts(
+        lambda x: math.exp(float(x[0])),
+        x_of(best[0]),
+        lambda start: (
+            [(start[0] - 1.5, start[0] + 0.5)]
             + [(-4.0, 4.0)] * nw
             + [(0.0, 1.0)] * nk
-            + ([(0.0, 1.0)] if free else []),
-            constraints=[{"type": "ineq", "fun": cons}],
-            options={
-                "maxiter": opts.ocp_iterations,
-                "rhobeg": opts.ocp_trust_radius * 0.3**k,
-                "tol": 1e-3,
-            },
-        )
-        log.info("spline COBYLA: %s (%d evaluations)", res.message, res.nfev)
-        top = min(record, key=lambda r: r[0])[1]
-        start = x_of(top)
+            + ([(0.0, 1.0)] if free else [])
+        ),
+        [{"type": "ineq", "fun": cons}],
+        opts,
+        lambda: x_of(min(record, key=lambda r: r[0])[1]),
+        "spline",
+    )
     dur, law, ev = min(record, key=lambda r: r[0])
     scaled = shortest_scaling(path, evaluate, opts, law, counter)
     if scaled[1].duration < dur:
