@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -12,12 +13,19 @@ from hypothesis import strategies as st
 
 from sloshlab.design import DesignOptions, DesignPath
 from sloshlab.design.ocp import KnotLaw, rigid_body_bound
-from sloshlab.design.optimize import _realise, evaluate_candidates
+from sloshlab.design.optimize import (
+    _compensated_warm_start,
+    _Counter,
+    _realise,
+    evaluate_candidates,
+    optimize_motion,
+)
 from sloshlab.design.orientation import (
     orientation_angles,
     orientation_fit,
     oriented_poses,
 )
+from sloshlab.design.spline import SplineLaw
 from sloshlab.design.tilt import compensation_point
 from sloshlab.errors import ConfigError
 from sloshlab.frames import rot_x, rot_y, rot_z
@@ -160,3 +168,44 @@ def test_the_cli_refuses_a_free_orientation_without_the_knot_law(
     )
     assert code == 1
     assert "orientation_knots must be >= 1" in capsys.readouterr().err
+
+
+def test_the_compensated_warm_start_carries_the_spline_optimum_s_tilt(
+    short_path: DesignPath,
+) -> None:
+    """``orientation_warm_tilt``: the compensation optimum's tilt on the splines."""
+    tray = lab_tray_2025()
+    opts = DesignOptions(
+        shape="ocp",
+        orientation="free",
+        orientation_warm_tilt=1.0,
+        tilt_smoothing=0.04,
+        model="multimode",
+        check_models=(),
+        eta_lim=0.03,
+        ocp_iterations=40,
+        ocp_restarts=0,
+        spline_weights=4,
+    )
+    knots = np.linspace(0.0, 1.0, 9)
+    counter = _Counter()
+    law = _compensated_warm_start(short_path, tray, opts, knots, counter)
+    assert counter.n > 0 and law.knots == tuple(knots) and law.orientation is not None
+    assert law.b[0] == law.b[-1] == 0.0 and min(law.b[1:-1]) > 0.0
+    # the spline optimum it came from, run again the same way: its tilt
+    sp = replace(
+        opts,
+        shape="spline",
+        orientation="path",
+        orientation_warm_tilt=None,
+        tilt=1.0,
+    )
+    r = optimize_motion(short_path, tray, sp, baseline=False)
+    assert isinstance(r.candidate, SplineLaw) and r.tilt_angle is not None
+    s, _, _ = law.profile(opts.dt)
+    fitted = np.linalg.norm(orientation_angles(law.orientation, s), axis=-1)
+    want = float(np.abs(r.tilt_angle).max())
+    assert want > 0.02
+    assert float(fitted.max()) == pytest.approx(want, rel=0.35)
+    with pytest.raises(ConfigError, match="orientation_warm_tilt"):
+        DesignOptions(orientation_warm_tilt=1.5)

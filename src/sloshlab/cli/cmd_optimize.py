@@ -199,6 +199,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         "containers' mode-1 mass centroid; tcp: the tray centre)",
     )
     p.add_argument(
+        "--orientation-warm-tilt",
+        type=float,
+        default=None,
+        metavar="FACTOR",
+        help="--orientation free: also warm-start from the --shape spline optimum "
+        "with --tilt FACTOR (its tilt projected on the orientation splines; costs "
+        "that optimisation first)",
+    )
+    p.add_argument(
         "--law-smoothing-s",
         type=float,
         default=0.0,
@@ -406,6 +415,7 @@ def _run(args: argparse.Namespace) -> int:
         orientation=args.orientation,
         orientation_knots=args.orientation_knots,
         orientation_pivot=args.orientation_pivot,
+        orientation_warm_tilt=args.orientation_warm_tilt,
     )
     if (args.path is None) == (args.family is None):
         msg = "give the path file or --family NAME KEY=VALUE ..., one of the two"

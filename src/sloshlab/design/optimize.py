@@ -30,6 +30,7 @@ the resulting shortest duration.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Sequence
@@ -67,6 +68,8 @@ __all__ = [
 
 #: Progress increments below this (normalised) are repeated samples and dropped.
 _S_EPS = 1e-12
+
+log = logging.getLogger(__name__)
 
 #: Law shapes of :class:`DesignOptions`.
 #: Widths [s] of the moving averages applied to the rigid-body knot law for the
@@ -432,6 +435,12 @@ class DesignOptions:
     orientation_bound : float
         Largest magnitude of an orientation coefficient [rad] (the angles stay
         within it: a B-spline stays in its coefficients' hull).
+    orientation_warm_tilt : float or None
+        With the free orientation (ignored without): also warm-start from the
+        ``shape="spline"`` optimum with this compensation factor
+        (:mod:`sloshlab.design.tilt`, ``tilt_smoothing``), its law as a knot law
+        and its tilt projected on the orientation splines (costs that
+        optimisation first). None: not.
     """
 
     model: str = "NL2"
@@ -472,6 +481,7 @@ class DesignOptions:
     orientation_knots: int = 4
     orientation_pivot: str = "pendulum"
     orientation_bound: float = 0.5
+    orientation_warm_tilt: float | None = None
 
     def __post_init__(self) -> None:
         for m in (self.model, *self.check_models):
@@ -577,6 +587,10 @@ class DesignOptions:
             raise ConfigError(msg)
         if self.orientation_knots < 1:
             msg = f"orientation_knots must be >= 1, got {self.orientation_knots!r}"
+            raise ConfigError(msg)
+        w = self.orientation_warm_tilt
+        if w is not None and not (math.isfinite(w) and 0.0 <= w <= 1.0):
+            msg = f"orientation_warm_tilt must be a factor in [0, 1], got {w!r}"
             raise ConfigError(msg)
         if not (math.isfinite(self.orientation_bound) and self.orientation_bound > 0):
             msg = f"orientation_bound must be > 0 rad, got {self.orientation_bound!r}"
@@ -1171,6 +1185,49 @@ def _filter_of(tray: Tray, opts: DesignOptions) -> tuple[float | None, float]:
     return m.omega, m.zeta
 
 
+def _compensated_warm_start(
+    path: DesignPath,
+    tray: Tray,
+    opts: DesignOptions,
+    knots: NDArray[np.float64],
+    counter: _Counter,
+) -> KnotLaw:
+    """Warm start of the free orientation from the compensation-tilt spline optimum.
+
+    The ``shape="spline"`` optimum with ``tilt=opts.orientation_warm_tilt``: its
+    law through the knots (:func:`sloshlab.design.ocp.knot_law_from_profile`), and
+    its tilt (the tilted against the untilted tray poses of the same samples)
+    projected on the orientation splines.
+    """
+    from sloshlab.design.ocp import knot_law_from_profile
+    from sloshlab.design.orientation import orientation_fit
+    from sloshlab.design.tilt import smoothing_samples
+
+    sp = replace(
+        opts,
+        shape="spline",
+        orientation="path",
+        orientation_warm_tilt=None,
+        tilt=opts.orientation_warm_tilt,
+    )
+    r = optimize_motion(path, tray, sp, baseline=False)
+    counter.n += r.n_evaluations
+    dt = opts.dt
+    lead = smoothing_samples(sp.tilt_smoothing, dt) if sp.tilt_smoothing else 1
+    S, SD, SDD, _ = _padded([r.candidate], dt, 0.0, lead=lead)
+    q, _qd, _qdd = path.joints(S, SD, SDD)
+    nominal = path.robot.fk(q[0]) @ path.flange2tcp
+    tilted = _realise(path, [r.candidate], sp, settle=0.0, tray=tray).tcp2world[0]
+    ob = opts.orientation_bound
+    co = np.clip(
+        orientation_fit(S[0], nominal, tilted, opts.orientation_knots), -ob, ob
+    )
+    s, sd, _ = r.candidate.profile(dt)
+    law = knot_law_from_profile(s, sd, knots)
+    log.info("free orientation: compensation warm start from %.3f s", r.duration)
+    return KnotLaw(law.knots, law.b, tuple(float(x) for x in co))
+
+
 def optimize_motion(
     path: DesignPath,
     tray: Tray,
@@ -1269,6 +1326,8 @@ def optimize_motion(
 
         if free_bound is not None:
             warm.append(free_bound)
+        if opts.orientation_warm_tilt is not None:
+            warm.append(_compensated_warm_start(path, tray, opts, knots, counter))
         best = ocp_optimize(path, tray, evaluate, opts, warm, bound_law, counter)
         if fir is not None and fir[1].duration < best[1].duration:
             best = fir
