@@ -20,6 +20,7 @@ Targets (issue 5): >= 100 frames/s end to end per stream, and end-to-end time
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from fractions import Fraction
@@ -29,13 +30,31 @@ from pathlib import Path
 def _decode_only(path: Path) -> int:
     import av
 
+    from sloshlab.vision.video import DECODER_THREAD_TYPE
+
     n = 0
     with av.open(str(path)) as c:
         vs = c.streams.video[0]
-        vs.thread_type = "AUTO"
+        vs.thread_type = DECODER_THREAD_TYPE  # as the pipeline's iter_frames sets it
         for _ in c.decode(vs):
             n += 1
     return n
+
+
+def _decoder_threads(path: Path) -> str:
+    """The decoder's thread type and count (FFmpeg's choice) once decoding runs."""
+    import av
+
+    from sloshlab.vision.video import DECODER_THREAD_TYPE
+
+    with av.open(str(path)) as c:
+        vs = c.streams.video[0]
+        vs.thread_type = DECODER_THREAD_TYPE
+        for k, _ in enumerate(c.decode(vs)):
+            if k == 2:
+                break
+        ctx = vs.codec_context
+        return f"{ctx.thread_type.name} x {ctx.thread_count}"
 
 
 def main() -> None:
@@ -90,12 +109,15 @@ def main() -> None:
         main_e2e = dict.fromkeys(methods, float("inf"))
         n = 0
         last = {}
+        above: dict[str, list[float]] = {m: [] for m in methods}
+        load0 = os.getloadavg()[0]
         for _ in range(args.repeat):
             t0, c0, m0 = time.perf_counter(), time.process_time(), time.thread_time()
             n = _decode_only(d / "left.mp4") + _decode_only(d / "right.mp4")
             best_dec = min(best_dec, time.perf_counter() - t0)
             cpu_dec = min(cpu_dec, time.process_time() - c0)
-            main_dec = min(main_dec, time.thread_time() - m0)
+            main_once = time.thread_time() - m0
+            main_dec = min(main_dec, main_once)
             for method in methods:
                 t0, c0, m0 = (
                     time.perf_counter(),
@@ -109,7 +131,13 @@ def main() -> None:
                 best_e2e[method] = min(best_e2e[method], time.perf_counter() - t0)
                 cpu_e2e[method] = min(cpu_e2e[method], time.process_time() - c0)
                 main_e2e[method] = min(main_e2e[method], time.thread_time() - m0)
+                above[method].append(time.thread_time() - m0 - main_once)
         print(f"frames: {n} ({n // 2} per stream); best of {args.repeat} runs")
+        print(
+            "decoder threads (thread_type x thread_count, the same in pure decoding "
+            f"and in the pipeline): {_decoder_threads(d / 'left.mp4')}; "
+            f"load average {load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end"
+        )
         print(
             f"pure decode : wall {best_dec:6.2f} s = {n / best_dec:6.1f} frames/s, "
             f"CPU {cpu_dec:6.2f} s (main thread {main_dec:5.2f} s)"
@@ -124,7 +152,8 @@ def main() -> None:
             )
             print(
                 f"  main thread CPU {main_e2e[method]:5.2f} s: "
-                f"{main_e2e[method] - main_dec:5.2f} s above pure decode's"
+                f"{main_e2e[method] - main_dec:5.2f} s above pure decode's (each run: "
+                f"{', '.join(f'{x:.2f}' for x in above[method])} s)"
             )
             print(
                 f"  measured {m.t.size} samples, max eta {m.peak_eta() * 1e3:.2f} mm "

@@ -34,6 +34,11 @@ __all__ = [
 ]
 
 
+#: FFmpeg threading of the video decoder (frame and slice threads; FFmpeg picks the
+#: thread count). ``benchmarks/vision.py`` decodes with the same setting.
+DECODER_THREAD_TYPE = "AUTO"
+
+
 def _av() -> Any:
     return require("av", extra="vision", purpose="sloshlab.vision video access")
 
@@ -147,7 +152,7 @@ def iter_frames(
             msg = f"{path} has no video stream"
             raise DataFileError(msg)
         vs = c.streams.video[0]
-        vs.thread_type = "AUTO"
+        vs.thread_type = DECODER_THREAD_TYPE
         W, H = vs.codec_context.width, vs.codec_context.height
         for n, fr in enumerate(c.decode(vs)):
             if max_frames is not None and n >= max_frames:
