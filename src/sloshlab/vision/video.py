@@ -256,6 +256,14 @@ class RoiConverter:
             cb = cv2.LUT(cb, self._lut_c)
         return np.asarray(cv2.merge([y, cr, cb]))
 
+    def converts_parts(self, fr: Any) -> bool:
+        """Whether :meth:`block` and :meth:`pixels` convert only part of this frame.
+
+        True at half resolution on 4:2:0 frames; otherwise they convert the whole
+        region and slice it.
+        """
+        return self.half and fr.format.name in ("yuv420p", "yuvj420p")
+
     def block(self, fr: Any, r0: int, c0: int, c1: int) -> NDArray[np.uint8]:
         """BGR pixels of the region's rows ``r0:`` and columns ``c0:c1``.
 
@@ -264,7 +272,7 @@ class RoiConverter:
         work when the block is small: on 4:2:0 frames at half resolution each output
         pixel depends only on its own 2x2 luma block and chroma sample.
         """
-        if self.half and fr.format.name in ("yuv420p", "yuvj420p"):
+        if self.converts_parts(fr):
             cv2 = _cv2()
             self._check(fr)
             hh = self._ycc.shape[0]
@@ -278,7 +286,7 @@ class RoiConverter:
         The same values as ``self(fr).reshape(-1, 3)[index]``; at half resolution on
         4:2:0 frames only those pixels are converted.
         """
-        if not (self.half and fr.format.name in ("yuv420p", "yuvj420p")):
+        if not self.converts_parts(fr):
             return np.asarray(self(fr).reshape(-1, 3)[index])
         cv2 = _cv2()
         self._check(fr)
@@ -356,18 +364,24 @@ class FrameCrop:
         Size of the converted region [region pixels].
     """
 
-    __slots__ = ("_conv", "_fr", "height", "width")
+    __slots__ = ("_conv", "_fr", "_whole", "height", "width")
 
     def __init__(self, converter: RoiConverter, fr: Any) -> None:
         self._conv, self._fr = converter, fr
         self.height, self.width = converter.shape
+        # the whole region, converted once, where no part can be converted alone
+        self._whole = None if converter.converts_parts(fr) else converter(fr)
 
     def block(self, r0: int, c0: int, c1: int) -> NDArray[np.uint8]:
         """BGR of the region's rows ``r0:`` and columns ``c0:c1``."""
+        if self._whole is not None:
+            return np.asarray(self._whole[r0:, c0:c1])
         return self._conv.block(self._fr, r0, c0, c1)
 
     def pixels(self, index: NDArray[np.intp]) -> NDArray[np.uint8]:
         """BGR of the region pixels at flat indices ``index``, shape (n, 3)."""
+        if self._whole is not None:
+            return np.asarray(self._whole.reshape(-1, 3)[index])
         return self._conv.pixels(self._fr, index)
 
 
