@@ -15,6 +15,11 @@ Per frame (a BGR crop around the container):
    at all times.
 4. **Upper edge**: per column the first blob row from the top, refined to a sub-pixel row
    where the saturation crosses the threshold; and the thesis' "highest liquid pixel".
+
+With seeds, a frame given as a :class:`CropSource` (a decoded frame's crop converted on
+demand) is segmented on the seed columns and, first, on a band of rows below the
+previous frame's edge only (:meth:`LiquidSegmenter.segment`); the result is the same as
+on the whole crop.
 """
 
 from __future__ import annotations
