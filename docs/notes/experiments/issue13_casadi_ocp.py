@@ -41,6 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sloshlab.design import DesignPath
+from sloshlab.design.optimize import RobustRanges
 from sloshlab.design.report import moving_part
 from sloshlab.design.tilt import tilted_joints
 from sloshlab.robots import get_robot
@@ -401,6 +402,17 @@ def check(
     tt = np.arange(qq.shape[0]) * DT
     ms = tray_motions_batch(tt, (robot.fk(qq) @ tray.flange2tcp)[None], tray)
     peaks = {m: predict_trays(ms, tray, m)[0].peaks * 1e3 for m in ("multimode", "P6D")}
+    # the liquid ranges of `--sweep` (omega +- 5 %, zeta x {0.5, 2}, fill +- 5 %; the
+    # 26 off-nominal points of the grid), multimode
+    per = [RobustRanges().variants(c.container, full=True) for c in tray.containers]
+    sweep = []
+    for k in range(len(per[0])):
+        label = per[0][k][0]
+        if label == "nominal":
+            continue
+        cs = [per[i][k][1] for i in range(len(per))]
+        pk = predict_trays(ms, tray, "multimode", containers=cs)[0].peaks * 1e3
+        sweep.append((label, float(pk.max())))
     assert rep.max_accel is not None and rep.accel_limit is not None
     return {
         "ik_ok": bool(ok[0]),
@@ -410,6 +422,9 @@ def check(
         "speed_use": (rep.max_speed / rep.speed_limit).tolist(),
         "accel_use": (rep.max_accel / rep.accel_limit).tolist(),
         "peaks_mm": {m: v.tolist() for m, v in peaks.items()},
+        "sweep_multimode_over_15mm": sum(v > 15.0 for _, v in sweep),
+        "sweep_variants": len(sweep),
+        "sweep_worst": max(sweep, key=lambda r: r[1]),
         "max_tilt_deg": float(
             np.degrees(np.arccos(np.clip(poses[:, 2, 2], -1, 1))).max()
         ),
@@ -435,6 +450,7 @@ def main() -> None:
     ap.add_argument(
         "--joint-model", default="quadratic", choices=["quadratic", "table"]
     )
+    ap.add_argument("--check-only", type=Path, default=None, help="solution.npz")
     ap.add_argument("--verbose", action="store_true")
     args = ap.parse_args()
     t0 = time.perf_counter()
@@ -444,7 +460,15 @@ def main() -> None:
         f"joint model {args.joint_model}: fit error {tab.get('fit_error_rad', 0.0):.2e} rad"
     )
     t_build = time.perf_counter() - t0
-    res = solve(robot, ocp, args)
+    if args.check_only is not None:
+        d = np.load(args.check_only)
+        res = {"T": float(d["T"]), "X": d["X"], "U": d["U"], "status": "loaded"}
+        res.update(return_status=None, iterations=0, wall_s=0.0)
+        res["internal_peak_mm"] = float(
+            np.sqrt(np.max(ocp["eta2"](d["X"]).full())) * 1e3
+        )
+    else:
+        res = solve(robot, ocp, args)
     t, s, ang = sample(res, args.intervals)
     chk = check(robot, tray, path, t, s, ang, args.out)
     summary = {
@@ -470,6 +494,10 @@ def main() -> None:
     print(f"internal model peak {res['internal_peak_mm']:.2f} mm")
     for m, pk in chk["peaks_mm"].items():
         print(f"sloshlab {m:9s} peaks [mm]: {np.round(pk, 2).tolist()}")
+    print(
+        f"liquid sweep (multimode): {chk['sweep_multimode_over_15mm']} of "
+        f"{chk['sweep_variants']} over 15 mm, worst {chk['sweep_worst']}"
+    )
     print(f"speed use  {np.round(chk['speed_use'], 3).tolist()}")
     print(f"accel use  {np.round(chk['accel_use'], 3).tolist()}")
     print(
