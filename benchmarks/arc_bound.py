@@ -16,12 +16,12 @@ off 0.1 0.5 1``.
 from __future__ import annotations
 
 import argparse
-import os
 import time
 from collections.abc import Sequence
-from pathlib import Path
 
-from sloshlab.design import DesignOptions, DesignPath, evaluate_candidates
+from _lab_arc import lab_arc
+
+from sloshlab.design import DesignOptions, evaluate_candidates
 from sloshlab.design.ocp import rigid_body_bound
 from sloshlab.design.optimize import (
     SPLINE_WARM_SMOOTHING,
@@ -30,22 +30,11 @@ from sloshlab.design.optimize import (
     _limits,
     _smoothed_law,
 )
-from sloshlab.design.report import moving_part
 from sloshlab.design.spline import (
     SplineLaw,
     spline_from_law,
     spline_from_progress,
     spline_optimize,
-)
-from sloshlab.robots import get_robot
-from sloshlab.sloshing.tray import lab_tray_2025
-from sloshlab.trajectory.io import read_joint_csv
-
-REPO = Path(__file__).resolve().parents[1]
-SHARED = Path(os.environ.get("SLOSHLAB_SHARED", REPO.parent / "shared"))
-ARC = (
-    SHARED
-    / "data/matrix/motions/multicontainer_2025/TO_arc_0.015eta_lim_4containers_180_deg.csv"
 )
 
 
@@ -58,10 +47,8 @@ def main() -> None:
     ap.add_argument("--iterations", type=int, default=250)
     ap.add_argument("--tilt-smoothing-s", type=float, default=0.04)
     args = ap.parse_args()
-    robot = get_robot("smartsix")
-    tray = lab_tray_2025()
-    jt = read_joint_csv(ARC)
-    path = DesignPath.from_joints(robot, moving_part(jt.q), tray.flange2tcp)
+    arc = lab_arc()
+    tray, path = arc.tray, arc.path
     nw = args.weights
     for text in args.tilts:
         k = None if text == "off" else float(text)

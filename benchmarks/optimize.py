@@ -29,28 +29,18 @@ import cProfile
 import os
 import pstats
 import time
-from pathlib import Path
 
 import numpy as np
+from _lab_arc import ARC, lab_arc
 
 from sloshlab.design import (
     DesignOptions,
-    DesignPath,
     evaluate_candidates,
     optimize_motion,
 )
 from sloshlab.design.optimize import Candidate
-from sloshlab.design.report import moving_part, reference_peaks
-from sloshlab.robots import get_robot
-from sloshlab.sloshing.tray import lab_tray_2025, predict_trays, tray_motions_batch
-from sloshlab.trajectory.io import read_joint_csv
-
-REPO = Path(__file__).resolve().parents[1]
-SHARED = Path(os.environ.get("SLOSHLAB_SHARED", REPO.parent / "shared"))
-ARC = (
-    SHARED
-    / "data/matrix/motions/multicontainer_2025/TO_arc_0.015eta_lim_4containers_180_deg.csv"
-)
+from sloshlab.design.report import reference_peaks
+from sloshlab.sloshing.tray import predict_trays, tray_motions_batch
 
 
 def main() -> None:
@@ -84,10 +74,8 @@ def main() -> None:
         help="repeatable; default: multimode without --tilt, none with it",
     )
     args = ap.parse_args()
-    robot = get_robot("smartsix")
-    tray = lab_tray_2025()
-    jt = read_joint_csv(ARC)
-    path = DesignPath.from_joints(robot, moving_part(jt.q), tray.flange2tcp)
+    arc = lab_arc()
+    robot, tray, jt, path = arc.robot, arc.tray, arc.joints, arc.path
     turned = args.tilt is not None or args.orientation == "free"
     opts = DesignOptions(
         shape="trapezoidal" if args.quick else args.shape,

@@ -16,25 +16,14 @@ Needs the lab data (``SLOSHLAB_SHARED`` or ../shared) and the ``campaign`` extra
 from __future__ import annotations
 
 import argparse
-import os
 import time
-from pathlib import Path
 from typing import Any
 
-from sloshlab.campaign.run import dask_client
-from sloshlab.design import DesignOptions, DesignPath, optimize_motion
-from sloshlab.design.report import moving_part
-from sloshlab.design.robustness import robustness_sweep
-from sloshlab.robots import get_robot
-from sloshlab.sloshing.tray import lab_tray_2025
-from sloshlab.trajectory.io import read_joint_csv
+from _lab_arc import lab_arc
 
-REPO = Path(__file__).resolve().parents[1]
-SHARED = Path(os.environ.get("SLOSHLAB_SHARED", REPO.parent / "shared"))
-ARC = (
-    SHARED
-    / "data/matrix/motions/multicontainer_2025/TO_arc_0.015eta_lim_4containers_180_deg.csv"
-)
+from sloshlab.campaign.run import dask_client
+from sloshlab.design import DesignOptions, optimize_motion
+from sloshlab.design.robustness import robustness_sweep
 
 
 def main() -> None:
@@ -42,10 +31,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
-    robot = get_robot("smartsix")
-    tray = lab_tray_2025()
-    jt = read_joint_csv(ARC)
-    path = DesignPath.from_joints(robot, moving_part(jt.q), tray.flange2tcp)
+    arc = lab_arc()
+    tray, path = arc.tray, arc.path
     result = optimize_motion(
         path, tray, DesignOptions(shape="trapezoidal"), baseline=False
     )
