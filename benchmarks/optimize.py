@@ -20,6 +20,10 @@ The tilt case (issue 13, Session 3): ``--shape spline --tilt 0.5 --tilt-smoothin
 The free orientation (issue 13, Session 4): ``--shape ocp --orientation free
 --orientation-pivot tcp`` (multimode optimised; :mod:`sloshlab.design.orientation`).
 The multimode and P6D peaks of the optimum are printed re-predicted from its joints.
+
+Multiple shooting with IPOPT (issue 13, Session 5): ``--shape ocp --ocp-solver ipopt
+--orientation free --orientation-pivot tcp --margin-mm 1.0``
+(:mod:`sloshlab.design.shooting`; the ``design`` extra), also printing IPOPT's rounds.
 """
 
 from __future__ import annotations
@@ -51,6 +55,11 @@ def main() -> None:
     ap.add_argument("--ocp-knots", type=int, default=20)
     ap.add_argument("--ocp-iterations", type=int, default=250)
     ap.add_argument("--ocp-warm-fir", action="store_true")
+    ap.add_argument(
+        "--ocp-solver", default="cobyla", choices=["cobyla", "slsqp", "ipopt"]
+    )
+    ap.add_argument("--ocp-intervals", type=int, default=60)
+    ap.add_argument("--margin-mm", type=float, default=None)
     ap.add_argument("--restarts", type=int, default=1, help="COBYLA restarts (1)")
     ap.add_argument(
         "--tilt-knots", type=int, default=0, help="k(s) coefficients (0: constant)"
@@ -82,6 +91,8 @@ def main() -> None:
         ocp_knots=args.ocp_knots,
         ocp_iterations=args.ocp_iterations,
         ocp_warm_fir=args.ocp_warm_fir,
+        ocp_solver=args.ocp_solver,
+        ocp_intervals=args.ocp_intervals,
         ocp_restarts=args.restarts,
         tilt_knots=args.tilt_knots,
         tilt=args.tilt,
@@ -95,6 +106,7 @@ def main() -> None:
         orientation=args.orientation,
         orientation_knots=args.orientation_knots,
         orientation_pivot=args.orientation_pivot,
+        **({} if args.margin_mm is None else {"margin": args.margin_mm * 1e-3}),
     )
     # warm-up (numba compilation) and the unit of work
     cands = [Candidate((1.0 + 0.05 * k, 0.5, 0.5)) for k in range(8)]
@@ -148,6 +160,14 @@ def main() -> None:
         print(f"  from its joints {m:9s} [mm]: {np.round(pk * 1e3, 2).tolist()}")
     for m, pk in lab["peaks_mm"].items():
         print(f"  lab's arc {m:9s} peaks [mm]: {np.round(pk, 2).tolist()}")
+    if res.solver is not None:
+        for i, r in enumerate(res.solver.rounds, 1):
+            print(
+                f"  IPOPT round {i}: {r['return_status']}, {r['iterations']} iterations, "
+                f"{r['wall_s']:.1f} s; {r['duration_s']:.3f} s, check margin "
+                f"{r['check_margin']:.4f}"
+            )
+        print(f"  shooting total {res.solver.wall_s:.1f} s wall")
     if prof is not None:
         pstats.Stats(prof).sort_stats("cumulative").print_stats(12)
 

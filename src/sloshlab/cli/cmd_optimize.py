@@ -48,7 +48,11 @@ default model is multimode.
 its own x and y axes, B-splines of the progress (--orientation-knots per axis, zero at
 both ends, about --orientation-pivot), optimised together with the knot law, the joint
 limits and the liquid in the constraint; the rigid-body bound with the orientation
-free is the same search without the liquid.
+free is the same search without the liquid. --ocp-solver ipopt (extra 'design')
+solves the minimum-time problem by direct multiple shooting instead: the law and the
+tilt are free functions of time, the multimode liquid of every container is inside
+the problem, and each solve is checked by sloshlab (IK, joint limits, the models);
+where the check fails the internal limits are tightened and it is solved again.
 
 --sweep predicts the optimum over the 27-point omega/zeta/fill grid (--omega-rel,
 --zeta-scale, --fill-rel); with --workers N or --scheduler ADDRESS it runs on Dask,
@@ -252,6 +256,27 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         help="--shape ocp: model calls of COBYLA (250)",
     )
     p.add_argument(
+        "--ocp-solver",
+        default="cobyla",
+        choices=["cobyla", "slsqp", "ipopt"],
+        help="--shape ocp: cobyla (default) or slsqp on the knot law; ipopt: direct "
+        "multiple shooting with CasADi/IPOPT (extra 'design'), piecewise-constant "
+        "s'' (and tilt accelerations with --orientation free) on --ocp-intervals, "
+        "the multimode liquid inside the problem, every solve checked by sloshlab",
+    )
+    p.add_argument(
+        "--ocp-intervals",
+        type=int,
+        default=60,
+        help="--ocp-solver ipopt: intervals of the law (60)",
+    )
+    p.add_argument(
+        "--ipopt-iterations",
+        type=int,
+        default=400,
+        help="--ocp-solver ipopt: IPOPT's iteration limit per solve (400)",
+    )
+    p.add_argument(
         "--restarts",
         type=int,
         default=1,
@@ -405,6 +430,9 @@ def _run(args: argparse.Namespace) -> int:
         ocp_knots=args.ocp_knots,
         ocp_iterations=args.ocp_iterations,
         ocp_warm_fir=args.ocp_warm_fir,
+        ocp_solver=args.ocp_solver,
+        ocp_intervals=args.ocp_intervals,
+        ipopt_iterations=args.ipopt_iterations,
         tilt=tilt,
         tilt_smoothing=args.tilt_smoothing_s,
         law_smoothing=args.law_smoothing_s,

@@ -42,6 +42,7 @@ import numpy.typing as npt
 from numpy.typing import NDArray
 
 from sloshlab.design.ocp import KnotLaw
+from sloshlab.design.shooting import ShootingLaw, SolverReport
 from sloshlab.design.spline import SplineLaw
 from sloshlab.errors import ConfigError, LimitError
 from sloshlab.robots.model import RobotModel
@@ -77,6 +78,10 @@ log = logging.getLogger(__name__)
 SPLINE_WARM_SMOOTHING = (0.05, 0.1)
 
 SHAPES = ("optimise", "trapezoidal", "fixed", "freeform", "ocp", "spline")
+#: ``ocp_solver="ipopt"``: the warm start's duration over the rigid-body bound.
+WARM_FACTOR = 1.25
+#: Solvers of ``shape="ocp"``.
+OCP_SOLVERS = ("cobyla", "slsqp", "ipopt")
 
 
 @dataclass(frozen=True, slots=True)
@@ -266,7 +271,7 @@ class Candidate:
 
 
 #: A time law of any shape.
-Law = Candidate | KnotLaw | SplineLaw
+Law = Candidate | KnotLaw | SplineLaw | ShootingLaw
 
 
 @dataclass(frozen=True, slots=True)
@@ -367,11 +372,26 @@ class DesignOptions:
     ocp_fd_step : float
         Finite-difference step of the sloshing Jacobian in ``log(s_dot^2)`` at each
         knot.
-    ocp_solver : {"slsqp", "cobyla"}
+    ocp_solver : {"cobyla", "slsqp", "ipopt"}
         ``"slsqp"``: SLSQP with the batched finite-difference Jacobian (iteration
         budget ``ocp_iterations``); ``"cobyla"``: derivative-free COBYLA (budget
         ``ocp_iterations`` model calls, initial trust radius ``ocp_trust_radius`` in
-        ``log(s_dot^2)``).
+        ``log(s_dot^2)``); ``"ipopt"``: not the knot law but the multiple-shooting
+        problem of :mod:`sloshlab.design.shooting` (CasADi + IPOPT, the ``design``
+        extra): piecewise-constant ``s''`` (and tilt accelerations with
+        ``orientation="free"``) on ``ocp_intervals`` intervals, the multimode liquid
+        inside the problem, checked by sloshlab after each solve.
+    ocp_intervals, ocp_table_s, ocp_tilt_max, ocp_limit_use, ocp_rounds : int, int, float, float, int
+        ``ocp_solver="ipopt"``: intervals ``N`` of the law; values of ``s`` of the
+        joint table; its tilt range [rad] (and the tilt's bound); the share of
+        ``v_max`` and ``a_max`` imposed inside the problem (the check uses the
+        whole); solves at most (each after tightening what sloshlab's check found
+        violated).
+    ocp_substeps : int
+        ``ocp_solver="ipopt"``: RK4 steps of the liquid per interval (its inputs at
+        ``2 ocp_substeps + 1`` points of each interval).
+    ipopt_iterations : int
+        IPOPT's iteration limit per solve.
     ocp_trust_radius : float
         See ``ocp_solver``.
     ocp_restarts : int
@@ -470,6 +490,13 @@ class DesignOptions:
     ocp_solver: str = "cobyla"
     ocp_trust_radius: float = 0.1
     ocp_restarts: int = 1
+    ocp_intervals: int = 60
+    ocp_table_s: int = 200
+    ocp_tilt_max: float = 0.35
+    ocp_limit_use: float = 0.98
+    ocp_rounds: int = 3
+    ocp_substeps: int = 2
+    ipopt_iterations: int = 400
     tilt: float | None = None
     tilt_smoothing: float = 0.05
     law_smoothing: float = 0.0
@@ -525,9 +552,13 @@ class DesignOptions:
         if self.ocp_restarts < 0:
             msg = f"ocp_restarts must be >= 0, got {self.ocp_restarts!r}"
             raise ConfigError(msg)
-        if self.ocp_solver not in ("slsqp", "cobyla"):
-            msg = f"ocp_solver must be 'slsqp' or 'cobyla', got {self.ocp_solver!r}"
+        if self.ocp_solver not in OCP_SOLVERS:
+            msg = (
+                f"ocp_solver must be one of {', '.join(OCP_SOLVERS)}, got "
+                f"{self.ocp_solver!r}"
+            )
             raise ConfigError(msg)
+        self._check_shooting()
         if not (math.isfinite(self.ocp_trust_radius) and self.ocp_trust_radius > 0):
             msg = f"ocp_trust_radius must be > 0, got {self.ocp_trust_radius!r}"
             raise ConfigError(msg)
@@ -596,11 +627,40 @@ class DesignOptions:
             msg = f"orientation_bound must be > 0 rad, got {self.orientation_bound!r}"
             raise ConfigError(msg)
         if self.orientation == "free" and (
-            self.shape != "ocp" or self.tilt is not None or self.ocp_solver != "cobyla"
+            self.shape != "ocp"
+            or self.tilt is not None
+            or self.ocp_solver not in ("cobyla", "ipopt")
         ):
             msg = (
-                "orientation='free' needs shape='ocp' (the knot law), the COBYLA "
-                "solver and no tilt compensation"
+                "orientation='free' needs shape='ocp', the COBYLA or IPOPT solver "
+                "and no tilt compensation"
+            )
+            raise ConfigError(msg)
+
+    def _check_shooting(self) -> None:
+        ints = (
+            ("ocp_intervals", self.ocp_intervals, 4),
+            ("ocp_table_s", self.ocp_table_s, 8),
+            ("ocp_rounds", self.ocp_rounds, 1),
+            ("ocp_substeps", self.ocp_substeps, 1),
+            ("ipopt_iterations", self.ipopt_iterations, 1),
+        )
+        for name, v, lo in ints:
+            if not (isinstance(v, int) and v >= lo):
+                msg = f"{name} must be an integer >= {lo}, got {v!r}"
+                raise ConfigError(msg)
+        if not (math.isfinite(self.ocp_tilt_max) and 0 < self.ocp_tilt_max <= 0.6):
+            msg = f"ocp_tilt_max must be in (0, 0.6] rad, got {self.ocp_tilt_max!r}"
+            raise ConfigError(msg)
+        if not (math.isfinite(self.ocp_limit_use) and 0 < self.ocp_limit_use <= 1):
+            msg = f"ocp_limit_use must be in (0, 1], got {self.ocp_limit_use!r}"
+            raise ConfigError(msg)
+        if self.ocp_solver == "ipopt" and (
+            self.shape != "ocp" or self.tilt is not None or self.law_smoothing
+        ):
+            msg = (
+                "ocp_solver='ipopt' needs shape='ocp' and no tilt compensation or law "
+                "smoothing (its law is its own: orientation='free' frees the tilt)"
             )
             raise ConfigError(msg)
 
@@ -852,6 +912,9 @@ def _oriented(
     for i, c in enumerate(cands):
         if (co := getattr(c, "orientation", None)) is not None:
             angles[i] = orientation_angles(co, S[i])
+        elif isinstance(c, ShootingLaw) and (a := c.angles(dt)) is not None:
+            # a function of time: the law's own samples, then upright at rest
+            angles[i, : a.shape[0]] = a
     if opts.orientation_pivot == "pendulum":
         if tray is None:
             msg = "the pendulum pivot of the free orientation needs the tray"
@@ -1152,6 +1215,8 @@ class DesignResult:
     tilt_angle : ndarray, shape (n,) or None
         Tilt of the tray from the untilted pose [rad], with ``options.tilt`` or the
         free orientation.
+    solver : SolverReport or None
+        ``ocp_solver="ipopt"``: what IPOPT did, round by round.
     """
 
     candidate: Law
@@ -1171,6 +1236,7 @@ class DesignResult:
     rigid_body_bound: float | None = None
     rigid_body_bound_tilt: float | None = None
     tilt_angle: NDArray[np.float64] | None = None
+    solver: SolverReport | None = None
 
     @property
     def duration(self) -> float:
@@ -1267,7 +1333,10 @@ def optimize_motion(
     rigid: float | None = None
     rigid_tilt: float | None = None
     thesis: tuple[Candidate, Evaluation] | None = None
-    if opts.shape == "ocp":
+    solver: SolverReport | None = None
+    if opts.shape == "ocp" and opts.ocp_solver == "ipopt":
+        best, rigid, rigid_tilt, thesis, solver = _shooting(path, tray, opts, counter)
+    elif opts.shape == "ocp":
         from sloshlab.design.ocp import knot_law_from_profile, ocp_optimize
         from sloshlab.design.ocp import rigid_body_bound as _rigid
 
@@ -1482,7 +1551,45 @@ def optimize_motion(
         rigid_body_bound=rigid,
         rigid_body_bound_tilt=rigid_tilt,
         tilt_angle=None if mo.tilt is None else mo.tilt[0, :n],
+        solver=solver,
     )
+
+
+def _shooting(
+    path: DesignPath, tray: Tray, opts: DesignOptions, counter: _Counter
+) -> tuple[
+    tuple[Law, Evaluation],
+    float,
+    float | None,
+    tuple[Candidate, Evaluation],
+    SolverReport,
+]:
+    """``ocp_solver="ipopt"``: the bounds, the baseline and the shooting optimum."""
+    from sloshlab.design.ocp import rigid_body_bound as _rigid
+    from sloshlab.design.shooting import shooting_optimize
+
+    bound_law = _rigid(path, opts, n_knots=opts.ocp_knots)
+    rigid = bound_law.duration(opts.dt)
+    thesis = _shortest(
+        path, tray, replace(opts, orientation="path"), (0.5, 0.5), (None, 0.0), counter
+    )
+
+    def evaluate(laws: Sequence[Law]) -> list[Evaluation]:
+        counter.n += len(laws)
+        return evaluate_candidates(path, tray, laws, opts)
+
+    # (no rigid-body bound with the orientation free here: the same problem without
+    # the liquid costs as much as the optimum, and on the lab's arc it is the knot
+    # law's bound, 1.478 vs 1.474 s: docs/notes/issue-13.md, Session 5)
+    rigid_tilt: float | None = None
+    # warm start: a 7th-order rest-to-rest law 1.25 times the rigid-body bound, the
+    # liquid rolled out (infeasible). On the lab's arc the feasible thesis law
+    # (3.07 s) as the start ended at 1.702 s after 400 iterations, this one at
+    # 1.485 s after 249 (docs/notes/issue-13.md, Session 5)
+    law, ev, report = shooting_optimize(
+        path, tray, opts, evaluate, warm=WARM_FACTOR * rigid
+    )
+    return (law, ev), rigid, rigid_tilt, thesis, report
 
 
 def robustness_sweep(

@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 
 from sloshlab.design.ocp import KnotLaw
 from sloshlab.design.optimize import DesignOptions, DesignPath, DesignResult
+from sloshlab.design.shooting import ShootingLaw
 from sloshlab.joint_trajectory import JointTrajectory
 from sloshlab.robots.model import RobotModel
 from sloshlab.sloshing.tray import Tray, predict_trays, tray_motions_batch
@@ -190,6 +191,26 @@ def write_outputs(
             "spline_duration_s": cand.total_time,
             "spline_coefficients": [float(x) for x in cand.coefficients()],
         }
+    elif isinstance(cand, ShootingLaw):
+        u = np.asarray(cand.controls)
+        rep = result.solver
+        law = {
+            "shape": opts.shape,
+            "solver": "ipopt",
+            # piecewise-constant s'' [1/s^2] (and alpha'', beta'' [rad/s^2]) on
+            # equal intervals of the duration
+            "intervals": int(u.shape[0]),
+            "law_duration_s": cand.total,
+            "s_ddot_1_s2": [float(x) for x in u[:, 0]],
+            "tilt_ddot_rad_s2": None if u.shape[1] < 3 else u[:, 1:3].tolist(),
+            "ipopt": None
+            if rep is None
+            else {
+                "rounds": rep.rounds,
+                "wall_s": rep.wall_s,
+                "table_fit_error_rad": rep.table_fit_error_rad,
+            },
+        }
     elif isinstance(cand, KnotLaw):
         law = {
             "shape": opts.shape,
@@ -260,7 +281,11 @@ def write_outputs(
             "mode": "free",
             # what was free: two tilt angles about the tray's own x and y axes,
             # clamped cubic B-splines of the progress, zero at both ends
-            "knots_per_axis": opts.orientation_knots,
+            "knots_per_axis": None
+            if isinstance(cand, ShootingLaw)
+            else opts.orientation_knots,
+            # ocp_solver="ipopt": the angles are free functions of time instead
+            "solver": opts.ocp_solver,
             "pivot": opts.orientation_pivot,
             "bound_deg": float(np.degrees(opts.orientation_bound)),
             "coefficients_deg": None
@@ -327,9 +352,23 @@ def _report(s: dict[str, Any]) -> str:
     ori = s.get("orientation")
     if ori is not None:
         rbo = ori["rigid_body_bound_free_orientation_s"]
+        what = (
+            f"{ori['knots_per_axis']} coefficients per axis"
+            if ori["knots_per_axis"] is not None
+            else "tilt free in time (IPOPT)"
+        )
         lines.append(
-            f"* free orientation: {ori['knots_per_axis']} coefficients per axis, pivot {ori['pivot']}, max tilt {ori['max_tilt_deg']:.2f} deg"
+            f"* free orientation: {what}, pivot {ori['pivot']}, max tilt {ori['max_tilt_deg']:.2f} deg"
             + _bound_clause("the orientation free", rbo, dur)
+        )
+    ip = s["law"].get("ipopt")
+    if ip is not None:
+        rounds = "; ".join(
+            f"{r['return_status']} after {r['iterations']} iterations, {r['duration_s']:.3f} s, check margin {r['check_margin']:.4f}"
+            for r in ip["rounds"]
+        )
+        lines.append(
+            f"* IPOPT (multiple shooting, {s['law']['intervals']} intervals, multimode inside, every round checked by sloshlab): {rounds}; {ip['wall_s']:.1f} s"
         )
     refs = s.get("references", {})
     if "compare" in refs:
