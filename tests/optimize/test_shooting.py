@@ -111,7 +111,7 @@ def test_the_problems_liquid_is_sloshlabs_multimode_on_a_turned_motion() -> None
     ctl[1] = 0.8 * quarter
     ctl[2] = -0.5 * quarter
     law = ShootingLaw(T, tuple(tuple(c) for c in ctl.T))
-    tab = _tables(path, tray, opts, free=True)
+    tab = _tables(path, opts, np.zeros(3))
     pb = _problem(tab, tray, np.zeros(3))
     roll = _rollout(pb, T, ctl, 25)
     inner = np.sqrt(np.asarray(pb.eta2.map(roll["X"].shape[1])(roll["X"])))  # (4, n+26)

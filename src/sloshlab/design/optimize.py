@@ -887,6 +887,22 @@ def _arm_pivot(path: DesignPath, which: str) -> NDArray[np.float64]:
     return np.asarray((invert_transforms(path.flange2tcp) @ wc)[:3], dtype=np.float64)
 
 
+def _orientation_pivot(
+    path: DesignPath, tray: Tray | None, opts: DesignOptions
+) -> NDArray[np.float64]:
+    """Return the free orientation's rotation centre in the tray frame [m]."""
+    from sloshlab.design.tilt import compensation_point
+
+    if opts.orientation_pivot == "pendulum":
+        if tray is None:
+            msg = "the pendulum pivot of the free orientation needs the tray"
+            raise ConfigError(msg)
+        return compensation_point(tray)
+    if opts.orientation_pivot == "tcp":
+        return np.zeros(3)
+    return _arm_pivot(path, opts.orientation_pivot)
+
+
 def _oriented(
     path: DesignPath,
     cands: Sequence[Law],
@@ -905,7 +921,7 @@ def _oriented(
     are central finite differences.
     """
     from sloshlab.design.orientation import orientation_angles, oriented_poses
-    from sloshlab.design.tilt import compensation_point, tilted_joints
+    from sloshlab.design.tilt import tilted_joints
 
     dt = opts.dt
     angles = np.zeros((*S.shape, 2))
@@ -915,15 +931,7 @@ def _oriented(
         elif isinstance(c, ShootingLaw) and (a := c.angles(dt)) is not None:
             # a function of time: the law's own samples, then upright at rest
             angles[i, : a.shape[0]] = a
-    if opts.orientation_pivot == "pendulum":
-        if tray is None:
-            msg = "the pendulum pivot of the free orientation needs the tray"
-            raise ConfigError(msg)
-        pivot = compensation_point(tray)
-    elif opts.orientation_pivot == "tcp":
-        pivot = np.zeros(3)
-    else:
-        pivot = _arm_pivot(path, opts.orientation_pivot)
+    pivot = _orientation_pivot(path, tray, opts)
     # where no candidate is turned (the rest after the laws) the joints are the
     # nominal ones: IK and FK only up to the last turned sample
     turned = np.flatnonzero(np.abs(angles).max(axis=(0, 2)) > 0.0)
@@ -1586,8 +1594,15 @@ def _shooting(
     # liquid rolled out (infeasible). On the lab's arc the feasible thesis law
     # (3.07 s) as the start ended at 1.702 s after 400 iterations, this one at
     # 1.485 s after 249 (docs/notes/issue-13.md, Session 5)
+    pivot = _orientation_pivot(path, tray, opts) if opts.orientation == "free" else None
     law, ev, report = shooting_optimize(
-        path, tray, opts, evaluate, warm=WARM_FACTOR * rigid
+        path,
+        tray,
+        opts,
+        evaluate,
+        warm=WARM_FACTOR * rigid,
+        eta_lim=_limits(tray, opts),
+        pivot=pivot,
     )
     return (law, ev), rigid, rigid_tilt, thesis, report
 

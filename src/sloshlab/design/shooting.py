@@ -217,17 +217,6 @@ def _rotvec(ca: Any, a: Any, b: Any) -> Any:
     return ca.SX.eye(3) + f1 * K + f2 * (K @ K)
 
 
-def _pivot(path: DesignPath, tray: Tray, opts: DesignOptions) -> NDArray[np.float64]:
-    from sloshlab.design.optimize import _arm_pivot
-    from sloshlab.design.tilt import compensation_point
-
-    if opts.orientation_pivot == "pendulum":
-        return compensation_point(tray)
-    if opts.orientation_pivot == "tcp":
-        return np.zeros(3)
-    return _arm_pivot(path, opts.orientation_pivot)
-
-
 @dataclass(slots=True)
 class _Tables:
     s: NDArray[np.float64]
@@ -237,8 +226,12 @@ class _Tables:
     fit_error: float
 
 
-def _tables(path: DesignPath, tray: Tray, opts: DesignOptions, free: bool) -> _Tables:
-    """IK of the (turned) path on the table grid, fitted per ``s``."""
+def _tables(
+    path: DesignPath,
+    opts: DesignOptions,
+    pivot: NDArray[np.float64] | None,
+) -> _Tables:
+    """IK of the path on the table grid, turned about ``pivot`` (None: not turned)."""
     from sloshlab.design.orientation import oriented_poses
     from sloshlab.design.tilt import tilted_joints
 
@@ -248,7 +241,7 @@ def _tables(path: DesignPath, tray: Tray, opts: DesignOptions, free: bool) -> _T
     q0 = path.joints(s, z, z)[0]
     T0 = path.robot.fk(q0) @ path.flange2tcp
     pose = np.concatenate([T0[:, :3, 3], T0[:, :3, :3].reshape(ns, 9)], axis=1)
-    if not free:
+    if pivot is None:
         return _Tables(s, None, q0[:, :, None], pose, 0.0)
     na = 9
     a = np.linspace(-opts.ocp_tilt_max, opts.ocp_tilt_max, na)
@@ -257,7 +250,7 @@ def _tables(path: DesignPath, tray: Tray, opts: DesignOptions, free: bool) -> _T
     poses, _ = oriented_poses(
         T0g,
         np.broadcast_to(ang[:, None, :], (ang.shape[0], ns, 2)),
-        _pivot(path, tray, opts),
+        pivot,
     )
     qn = np.broadcast_to(q0, (ang.shape[0], ns, 6))
     # dt = 1 s: the table's s-steps are not time steps (the jump test is moot here)
@@ -661,6 +654,8 @@ def shooting_optimize(
     evaluate: Any,
     *,
     warm: Any,
+    eta_lim: NDArray[np.float64],
+    pivot: NDArray[np.float64] | None,
     sloshing: bool = True,
 ) -> tuple[ShootingLaw, Evaluation, SolverReport]:
     """Shortest law along ``path`` by multiple shooting (see the module doc).
@@ -679,6 +674,11 @@ def shooting_optimize(
         law at its shortest feasible duration), untilted; or a duration [s] for a
         7th-order rest-to-rest law. Its duration sets the search range (0.3 to 3
         times it).
+    eta_lim : ndarray, shape (n_containers,)
+        Limit per container [m] (the options' margin is subtracted here).
+    pivot : ndarray, shape (3,), or None
+        Centre of the free tilt in the tray frame [m]; None with
+        ``orientation="path"``.
     sloshing : bool, optional
         False: the joint limits alone (the rigid-body bound).
 
@@ -694,15 +694,11 @@ def shooting_optimize(
     LimitError
         No round gives a law that passes sloshlab's check.
     """
-    from sloshlab.design.optimize import _limits
-
     t_start = time.perf_counter()
-    free = opts.orientation == "free"
-    tab = _tables(path, tray, opts, free)
-    pivot = _pivot(path, tray, opts) if free else np.zeros(3)
-    pb = _problem(tab, tray, pivot, opts.ocp_substeps)
+    tab = _tables(path, opts, pivot)
+    pb = _problem(tab, tray, np.zeros(3) if pivot is None else pivot, opts.ocp_substeps)
     report = SolverReport(table_fit_error_rad=tab.fit_error)
-    eta_max = _limits(tray, opts) - opts.margin if sloshing else None
+    eta_max = np.asarray(eta_lim, dtype=np.float64) - opts.margin if sloshing else None
     limit_use = opts.ocp_limit_use
     start = (
         (float(warm), _smoothstep_controls(opts.ocp_intervals, float(warm), pb.nz))
