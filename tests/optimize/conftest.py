@@ -15,7 +15,8 @@ from sloshlab.cli.main import main
 from sloshlab.design import DesignPath
 from sloshlab.robots import get_robot
 from sloshlab.robots.checks import check_joint_trajectory
-from sloshlab.sloshing.tray import lab_tray_2025
+from sloshlab.sloshing import Container
+from sloshlab.sloshing.tray import Tray, TrayContainer, lab_tray_2025
 from sloshlab.trajectory.io import read_joint_csv
 
 #: A Smart SiX configuration the small test paths start from [rad].
@@ -26,6 +27,23 @@ LAB_ARC = "motions/multicontainer_2025/TO_arc_0.015eta_lim_4containers_180_deg.c
 
 #: The lab's 4-container tray file.
 LAB_TRAY = Path(__file__).resolve().parents[2] / "examples/trays/lab_2025.yaml"
+
+
+#: Joint sweep of the one-cup problem (q1, q6) from :data:`Q_START` [rad].
+ONE_CUP_DQ = np.array([-0.7, 0.0, 0.0, 0.0, 0.0, -0.2])
+
+
+@pytest.fixture(scope="module")
+def one_cup() -> tuple[DesignPath, Tray]:
+    """A q1/q6 sweep with one cup off the tray's centre (R 35 mm, h 49 mm)."""
+    robot = get_robot("smartsix")
+    tray = Tray(
+        (TrayContainer("c1", (0.08, 0.08, 0.0), Container(0.035, 0.049)),),
+        tool_offset=(0.0, 0.0, 0.106),
+    )
+    u = np.linspace(0.0, 1.0, 200)[:, None]
+    path = DesignPath.from_joints(robot, Q_START + u * ONE_CUP_DQ, tray.flange2tcp)
+    return path, tray
 
 
 @pytest.fixture(scope="module")

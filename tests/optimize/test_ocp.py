@@ -17,24 +17,12 @@ from sloshlab.design.optimize import Candidate
 from sloshlab.errors import ConfigError
 from sloshlab.robots import get_robot
 from sloshlab.robots.checks import check_joint_trajectory
-from sloshlab.sloshing import Container, motion_from_ee, predict
-from sloshlab.sloshing.tray import Tray, TrayContainer
+from sloshlab.sloshing import motion_from_ee, predict
+from sloshlab.sloshing.tray import Tray
+from tests.optimize.conftest import ONE_CUP_DQ, Q_START
 
-#: Start of the lab's 2025 arc (first row of TO_arc_0.015eta_lim_4containers_180_deg.csv).
-Q_START = np.array([1.9191434, -0.329823, -2.0862852, 0.0, -1.7564623, 1.8224493])
-DQ = np.array([-0.7, 0.0, 0.0, 0.0, 0.0, -0.2])
+DQ = ONE_CUP_DQ
 DT = 0.002
-
-
-@pytest.fixture(scope="module")
-def problem() -> tuple[DesignPath, Tray]:
-    robot = get_robot("smartsix")
-    tray = Tray(
-        (TrayContainer("c1", (0.08, 0.08, 0.0), Container(0.035, 0.049)),),
-        tool_offset=(0.0, 0.0, 0.106),
-    )
-    u = np.linspace(0.0, 1.0, 200)[:, None]
-    return DesignPath.from_joints(robot, Q_START + u * DQ, tray.flange2tcp), tray
 
 
 def _bang_coast_bang(v: np.ndarray, a: np.ndarray) -> float:
@@ -48,9 +36,9 @@ def _bang_coast_bang(v: np.ndarray, a: np.ndarray) -> float:
 
 
 def test_rigid_body_bound_is_the_closed_form_time_optimum(
-    problem: tuple[DesignPath, Tray],
+    one_cup: tuple[DesignPath, Tray],
 ) -> None:
-    path, _ = problem
+    path, _ = one_cup
     robot = path.robot
     assert robot.acceleration_limits is not None
     for opts in (DesignOptions(), DesignOptions(speed_factor=2.0, accel_factor=0.5)):
@@ -137,9 +125,9 @@ OPTS = DesignOptions(
 
 
 def test_ocp_optimum_holds_independently_and_beats_the_thesis_law(
-    problem: tuple[DesignPath, Tray],
+    one_cup: tuple[DesignPath, Tray],
 ) -> None:
-    path, tray = problem
+    path, tray = one_cup
     res = optimize_motion(path, tray, OPTS)
     assert isinstance(res.candidate, KnotLaw)
     bound = OPTS.eta_lim - OPTS.margin
@@ -162,9 +150,9 @@ def test_ocp_optimum_holds_independently_and_beats_the_thesis_law(
 
 
 def test_with_a_loose_limit_the_ocp_law_is_the_rigid_body_bound(
-    problem: tuple[DesignPath, Tray],
+    one_cup: tuple[DesignPath, Tray],
 ) -> None:
-    path, tray = problem
+    path, tray = one_cup
     res = optimize_motion(path, tray, replace(OPTS, eta_lim=0.2), baseline=False)
     assert res.rigid_body_bound is not None
     assert res.duration == pytest.approx(res.rigid_body_bound, abs=2 * DT)

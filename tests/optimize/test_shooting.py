@@ -25,10 +25,8 @@ from sloshlab.design.shooting import ShootingLaw, _problem, _rollout, _tables
 from sloshlab.errors import ConfigError, MissingDependencyError
 from sloshlab.robots import get_robot
 from sloshlab.robots.checks import check_joint_trajectory
-from sloshlab.sloshing import Container
 from sloshlab.sloshing.tray import (
     Tray,
-    TrayContainer,
     lab_tray_2025,
     predict_trays,
     tray_motions_batch,
@@ -36,19 +34,6 @@ from sloshlab.sloshing.tray import (
 from tests.optimize.conftest import Q_START
 
 DT = 0.002
-
-
-@pytest.fixture(scope="module")
-def one_cup() -> tuple[DesignPath, Tray]:
-    """A q1/q6 sweep with one cup off the tray's centre (as ``test_ocp.py``)."""
-    robot = get_robot("smartsix")
-    tray = Tray(
-        (TrayContainer("c1", (0.08, 0.08, 0.0), Container(0.035, 0.049)),),
-        tool_offset=(0.0, 0.0, 0.106),
-    )
-    u = np.linspace(0.0, 1.0, 200)[:, None]
-    q = Q_START + u * np.array([-0.7, 0.0, 0.0, 0.0, 0.0, -0.2])
-    return DesignPath.from_joints(robot, q, tray.flange2tcp), tray
 
 
 #: The small problem's options: multimode inside and as the check, 5 mm.

@@ -42,6 +42,7 @@ from typing import TYPE_CHECKING, Protocol, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
+from sloshlab.design._law import NoFilterLaw
 from sloshlab.errors import LimitError
 
 if TYPE_CHECKING:
@@ -97,7 +98,7 @@ ORIENTATION_WARM: tuple[tuple[float, float | None], ...] = ((0.5, None), (1.0, N
 
 
 @dataclass(frozen=True, slots=True)
-class KnotLaw:
+class KnotLaw(NoFilterLaw):
     """Rest-to-rest law with ``s_dot^2`` piecewise linear in ``s`` (see module doc).
 
     Attributes
@@ -122,21 +123,6 @@ class KnotLaw:
     def durations(self) -> tuple[float, ...]:
         """Segment durations [s] (N values)."""
         return tuple(float(x) for x in self._segments()[0])
-
-    @property
-    def filter_omega(self) -> None:
-        """No exponential filter."""
-        return None
-
-    @property
-    def filter_zeta(self) -> float:
-        """No exponential filter."""
-        return 0.0
-
-    @property
-    def steps(self) -> None:
-        """No FIR speed steps."""
-        return None
 
     def _segments(
         self,

@@ -50,6 +50,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sloshlab._optional import require
+from sloshlab.design._law import NoFilterLaw
 from sloshlab.errors import ConfigError, LimitError
 
 if TYPE_CHECKING:
@@ -79,7 +80,7 @@ _IPOPT_EXTRA: dict[str, Any] = {}
 
 
 @dataclass(frozen=True, slots=True)
-class ShootingLaw:
+class ShootingLaw(NoFilterLaw):
     """Rest-to-rest law with piecewise-constant ``s''`` (and tilt accelerations).
 
     Attributes
@@ -99,21 +100,6 @@ class ShootingLaw:
         """Interval durations [s] (``N`` equal values)."""
         n = len(self.controls)
         return (self.total / n,) * n
-
-    @property
-    def filter_omega(self) -> None:
-        """No exponential filter."""
-        return None
-
-    @property
-    def filter_zeta(self) -> float:
-        """No exponential filter."""
-        return 0.0
-
-    @property
-    def steps(self) -> None:
-        """No FIR speed steps."""
-        return None
 
     @property
     def orientation(self) -> None:

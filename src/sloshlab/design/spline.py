@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from sloshlab.design._law import NoFilterLaw
 from sloshlab.errors import ConfigError, LimitError
 
 if TYPE_CHECKING:
@@ -61,7 +62,7 @@ DEGREE = 5
 
 
 @dataclass(frozen=True, slots=True)
-class SplineLaw:
+class SplineLaw(NoFilterLaw):
     """Rest-to-rest law ``s(t) = B(t / T)`` (see the module doc).
 
     Attributes
@@ -130,21 +131,6 @@ class SplineLaw:
     def durations(self) -> tuple[float, ...]:
         """The duration [s], as a one-stage tuple."""
         return (self.total_time,)
-
-    @property
-    def filter_omega(self) -> None:
-        """No exponential filter."""
-        return None
-
-    @property
-    def filter_zeta(self) -> float:
-        """No exponential filter."""
-        return 0.0
-
-    @property
-    def steps(self) -> None:
-        """No FIR speed steps."""
-        return None
 
     @property
     def total(self) -> float:
