@@ -158,6 +158,10 @@ def test_options_and_the_missing_extra_give_clear_errors(
         replace(SMALL, ocp_intervals=2)
     with pytest.raises(ConfigError, match="ocp_tilt_max must be in"):
         replace(SMALL, ocp_tilt_max=1.0)
+    with pytest.raises(ConfigError, match="control of interval 1 is not finite"):
+        ShootingLaw(1.0, ((1.0,), (float("nan"),)))
+    with pytest.raises(ConfigError, match="positive finite duration"):
+        ShootingLaw(float("nan"), ((1.0,),))
     path, tray = one_cup
     monkeypatch.setitem(sys.modules, "casadi", None)
     with pytest.raises(MissingDependencyError, match=r"sloshlab\[design\]"):

@@ -95,6 +95,19 @@ class ShootingLaw(NoFilterLaw):
     total: float
     controls: tuple[tuple[float, ...], ...]
 
+    def __post_init__(self) -> None:
+        u = np.asarray(self.controls, dtype=np.float64)
+        if not (math.isfinite(self.total) and self.total > 0):
+            msg = f"ShootingLaw: total must be a positive finite duration, got {self.total!r}"
+            raise ConfigError(msg)
+        if u.ndim != 2 or u.shape[0] < 1 or u.shape[1] not in (1, 3):
+            msg = f"ShootingLaw: controls must be (N, 1) or (N, 3), got shape {u.shape}"
+            raise ConfigError(msg)
+        if not np.isfinite(u).all():
+            k = int(np.flatnonzero(~np.isfinite(u).all(axis=1))[0])
+            msg = f"ShootingLaw: control of interval {k} is not finite: {u[k].tolist()}"
+            raise ConfigError(msg)
+
     @property
     def durations(self) -> tuple[float, ...]:
         """Interval durations [s] (``N`` equal values)."""
@@ -703,6 +716,18 @@ def shooting_optimize(
             warm=start,
             T_range=T_range,
         )
+        if not (math.isfinite(sol.T) and np.isfinite(sol.U).all()):
+            # IPOPT's last iterate is not a number: nothing to check or to go on from
+            report.rounds.append(
+                {
+                    "return_status": sol.status,
+                    "iterations": sol.iterations,
+                    "wall_s": sol.wall_s,
+                    "duration_s": math.nan,
+                    "check_margin": -1.0,
+                }
+            )
+            break
         law = _law(sol)
         ev = evaluate([law])[0]
         report.rounds.append(
