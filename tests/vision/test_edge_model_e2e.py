@@ -1,7 +1,9 @@
 """The forward edge model end to end, on both synthetic generators, against the targets.
 
 Issue 15's targets: eta RMS <= 0.3 mm and |peak bias| <= 2 % on every generator. Cases
-still short of them are ``xfail(strict=True)`` with the measured figures.
+still short of them are ``xfail(strict=True)`` with the measured figures; on generator 2
+the model method (``shape="bessel2"``, its default) meets both since issue 15's
+Session 6.
 """
 
 from __future__ import annotations
@@ -81,24 +83,23 @@ def test_model_beats_the_threshold_plane_on_generator_2(
     assert rms_model < rms_plane
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured on generator 2's nominal 2-s take (seed 3) with the rest level "
-    "and a level per camera: eta RMS 0.34 mm (p90 0.55, 4 frames flagged; 0.55 mm "
-    "with the fitted level), target 0.3 mm",
-)
 def test_model_meets_the_rms_target_on_generator_2(
     gen2_measured: tuple[Any, Any], gen2_nominal: Any
 ) -> None:
+    # measured 0.253 mm (p90 0.39 mm, 2 frames flagged) with shape="bessel2": the
+    # second mode is fitted in the 18 of 109 frames whose edge is the silhouette of the
+    # surface inside the wall; the first mode alone read 0.34 mm (4 flagged)
     model, _ = gen2_measured
     rms, _ = _scores(model, gen2_nominal.eta(model.t))
     assert rms <= RMS_TARGET
+    fit = model.info["plane"]
+    assert fit.mode2 is not None and np.any(np.abs(fit.mode2).sum(axis=1) > 0)
 
 
 def test_model_meets_the_peak_target_on_generator_2(
     gen2_measured: tuple[Any, Any], gen2_nominal: Any
 ) -> None:
-    # -1.6 % on this take with the rest level (-2.3 % with the fitted level)
+    # -0.8 % on this take (shape="bessel2"); -1.6 % with the first mode alone
     model, _ = gen2_measured
     _, bias = _scores(model, gen2_nominal.eta(model.t))
     assert abs(bias) <= PEAK_TARGET

@@ -325,7 +325,7 @@ def test_rest_frames_read_zero(nominal: tuple[Any, Any]) -> None:
     strict=True,
     reason="the fixed-threshold edge (default plane method, rest level, a level per "
     "camera) gives eta RMS 0.90 mm (p90 1.60 mm, max 2.11 mm) on this 640x360 take "
-    "(0.96 mm with the fitted level); --method model: 0.34 mm",
+    "(0.96 mm with the fitted level); --method model: 0.25 mm",
 )
 def test_eta_rms_meets_the_target(nominal: tuple[Any, Any]) -> None:
     err, _, _ = _errors(nominal)
@@ -336,7 +336,7 @@ def test_eta_rms_meets_the_target(nominal: tuple[Any, Any]) -> None:
     strict=True,
     reason="the fixed-threshold edge reads this take's peak +6.4 % high with the rest "
     "level. It read +1.8 % with the fitted level, where a level error of the edge "
-    "cancelled a slope error (-8.9 % on a planar surface); --method model: -1.6 %",
+    "cancelled a slope error (-8.9 % on a planar surface); --method model: -0.8 %",
 )
 def test_peak_bias_meets_the_target(nominal: tuple[Any, Any]) -> None:
     _, peak, peak_true = _errors(nominal)

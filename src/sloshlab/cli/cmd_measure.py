@@ -59,10 +59,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     )
     p.add_argument(
         "--shape",
-        choices=("bessel", "plane"),
-        default="bessel",
-        help="--method model: surface shape between the wall points, the first "
-        "antisymmetric sloshing mode (default) or a plane",
+        choices=("bessel2", "bessel", "plane"),
+        default="bessel2",
+        help="--method model: surface shape between the wall points: bessel2 (default), "
+        "the first antisymmetric sloshing mode and, in the frames whose edge it does "
+        "not explain, the second (its surface can rise above the contact line inside "
+        "the wall), with the ray_mean rule; bessel, the first mode alone; or a plane",
     )
     p.add_argument(
         "--transfer",

@@ -81,7 +81,7 @@ def measure_experiment(
     on_stage: Callable[[str], None] | None = None,
     max_amplitude: float | None = None,
     edge_depth: float | None = None,
-    shape: Literal["plane", "bessel"] = "bessel",
+    shape: Literal["plane", "bessel", "bessel2"] = "bessel2",
     transfer: Literal["srgb", "linear"] = "srgb",
     level: Literal["rest", "fit"] = "rest",
     edge_rule: Literal["point", "ray_mean"] = "point",
@@ -114,16 +114,21 @@ def measure_experiment(
     edge_depth : float, optional
         ``method="model"``: the edge ray's path in the liquid [m]; default: calibrated
         on the video (:func:`~sloshlab.vision.edge_model.calibrate_depth`).
-    shape : {"bessel", "plane"}
+    shape : {"bessel2", "bessel", "plane"}
         ``method="model"``: surface shape between the wall points (see
-        :func:`~sloshlab.vision.surface.fit_planes`).
+        :func:`~sloshlab.vision.surface.fit_planes`). ``"bessel2"`` (default): the
+        first antisymmetric mode, and the second in the frames whose edge the first
+        does not explain (the surface inside the wall rising above the contact line),
+        with the ``ray_mean`` rule; its edge depth is calibrated with the first mode
+        and the ``point`` rule.
     transfer : {"srgb", "linear"}
         ``method="model"``: how the videos encode light (see
         :class:`~sloshlab.vision.segment.HsvThresholds`).
     edge_rule : {"point", "ray_mean"}
         ``method="model"``, ``shape="bessel"``: the point at the edge depth along each
         edge ray, or the mean along its path from its silhouette (see
-        :func:`~sloshlab.vision.surface.fit_planes`).
+        :func:`~sloshlab.vision.surface.fit_planes`); ``shape="bessel2"`` always uses
+        ``ray_mean`` in its fit.
     level : {"rest", "fit"}
         ``method="plane"`` or ``"model"``: the surface's level on the axis. ``"rest"``
         (default): the rest plane's, as volume conservation requires of a plane or an
@@ -156,10 +161,13 @@ def measure_experiment(
     from sloshlab.vision.sync import sync_videos
     from sloshlab.vision.video import probe_video
 
-    if shape not in ("bessel", "plane") or transfer not in ("srgb", "linear"):
+    if shape not in ("bessel2", "bessel", "plane") or transfer not in (
+        "srgb",
+        "linear",
+    ):
         msg = (
-            f"shape must be 'bessel' or 'plane' and transfer 'srgb' or 'linear', got "
-            f"{shape!r}, {transfer!r}"
+            f"shape must be 'bessel2', 'bessel' or 'plane' and transfer 'srgb' or "
+            f"'linear', got {shape!r}, {transfer!r}"
         )
         raise ConfigError(msg)
     if edge_rule not in ("point", "ray_mean"):
@@ -283,6 +291,9 @@ def measure_experiment(
             depth = [float(edge_depth) for _ in cams]
         elif method == "model":
             depth = _edge_depths(cams, spec, n_rest, info, shape, edge_rule)
+        # the plane method's wall points are on the wall, where every shape is the plane
+        if method == "plane":
+            shape = "plane"
         fit = fit_planes(
             cams,
             spec.radius,
@@ -306,6 +317,7 @@ def measure_experiment(
         init_c = np.where(np.isfinite(fit.coef), fit.coef, [spec.fill_height, 0.0, 0.0])
         eta_cam = []
         for k, c in enumerate(cams):
+            # bessel2: one camera alone keeps the joint fit's second mode
             f1 = fit_planes(
                 [c],
                 spec.radius,
@@ -314,6 +326,7 @@ def measure_experiment(
                 depth=None if depth is None else [depth[k]],
                 shape=shape,
                 edge_rule=edge_rule,
+                mode2=None if fit.mode2 is None else np.nan_to_num(fit.mode2),
             )
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN: a NaN camera
@@ -412,10 +425,15 @@ def _edge_depths(
     spec: ContainerSpec,
     n_rest: int,
     info: dict[str, Any],
-    shape: Literal["plane", "bessel"],
+    shape: Literal["plane", "bessel", "bessel2"],
     edge_rule: Literal["point", "ray_mean"] = "point",
 ) -> list[float]:
-    """Return each camera's edge depth ``tau`` [m] (see :mod:`.edge_model`)."""
+    """Return each camera's edge depth ``tau`` [m] (see :mod:`.edge_model`).
+
+    ``shape="bessel2"`` calibrates with the first mode and the ``point`` rule: the
+    camera-agreement depth of that model is the one that reads both generators best
+    (issue 15, Session 6); the two-mode fit's single cameras share its second mode.
+    """
     from sloshlab.vision.edge_model import calibrate_depth
 
     cal = calibrate_depth(
@@ -423,8 +441,8 @@ def _edge_depths(
         spec.radius,
         (spec.fill_height, 0.0, 0.0),
         n_rest,
-        shape=shape,
-        edge_rule=edge_rule,
+        shape="bessel" if shape == "bessel2" else shape,
+        edge_rule="point" if shape == "bessel2" else edge_rule,
     )
     info["edge_model"] = cal
     return [cal.depth for _ in cams]

@@ -45,12 +45,16 @@ __all__ = [
 #: First zero of J1', the radial wavenumber of the first antisymmetric mode (xi_11).
 XI_11 = 1.8411837813406593
 
+#: Second zero of J1', the radial wavenumber of the second antisymmetric mode (xi_12).
+XI_12 = 5.331442773525033
 
-def bessel_shape(rho: npt.ArrayLike) -> NDArray[np.float64]:
+
+def bessel_shape(rho: npt.ArrayLike, xi: float = XI_11) -> NDArray[np.float64]:
     """Return ``B(rho) = J1(xi rho) / (rho J1(xi))``, 1 at the wall (``rho = r / R = 1``).
 
     The first antisymmetric sloshing mode is ``z = c + (a x + b y) B(r / R)``; ``B``
-    tends to ``xi / (2 J1(xi)) = 1.582`` at the axis.
+    tends to ``xi / (2 J1(xi)) = 1.582`` at the axis. ``xi = XI_12`` gives the second
+    radial mode, whose ``B`` changes sign at ``rho = 3.832 / xi = 0.72``.
     """
     from scipy.special import j1
 
@@ -58,8 +62,8 @@ def bessel_shape(rho: npt.ArrayLike) -> NDArray[np.float64]:
     with np.errstate(invalid="ignore", divide="ignore"):
         out = np.where(
             r > 1e-9,
-            j1(XI_11 * r) / (np.where(r > 1e-9, r, 1.0) * j1(XI_11)),
-            XI_11 / (2.0 * j1(XI_11)),
+            j1(xi * r) / (np.where(r > 1e-9, r, 1.0) * j1(xi)),
+            xi / (2.0 * j1(xi)),
         )
     return np.asarray(out, dtype=np.float64)
 
@@ -295,6 +299,10 @@ class PlaneFit:
     levels : ndarray, shape (n, n_cameras) or None
         ``levels="camera"``: each camera's own level ``c_k`` [m] (``coef``'s ``c`` is
         their mean); None for a shared level.
+    mode2 : ndarray, shape (n, 2) or None
+        ``shape="bessel2"``: the second mode's wall slopes ``(a2, b2)`` (0 in the frames
+        that the first mode explains; ``coef``'s ``(a, b)`` already include them);
+        None for the other shapes.
     """
 
     coef: NDArray[np.float64]
@@ -303,6 +311,7 @@ class PlaneFit:
     inlier_fraction: NDArray[np.float64]
     cov: NDArray[np.float64] | None = None
     levels: NDArray[np.float64] | None = None
+    mode2: NDArray[np.float64] | None = None
 
 
 def _nanmedian_rows(a: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -406,9 +415,10 @@ def fit_planes(
     min_points: int = 8,
     correlation_length: float = 4.0,
     depth: Sequence[float] | None = None,
-    shape: Literal["plane", "bessel"] = "plane",
+    shape: Literal["plane", "bessel", "bessel2"] = "plane",
     levels: Literal["shared", "camera"] = "shared",
     edge_rule: Literal["point", "ray_mean"] = "point",
+    mode2: npt.ArrayLike | None = None,
 ) -> PlaneFit:
     """Fit the surface plane per frame to upper-edge rays of one or more cameras.
 
@@ -445,7 +455,15 @@ def fit_planes(
         Bessel mode ``z = c + (a x + b y) B(r)`` with :func:`bessel_shape` ``B``, which
         is the same on the wall (so ``coef`` and :func:`peak_from_planes` keep their
         meaning) and flat across the wall (``d/dr (r B) = 0`` at ``r = R``). It matters
-        only for points off the wall (``depth`` > 0).
+        only for points off the wall (``depth`` > 0). ``bessel2`` (needs ``depth``)
+        adds the second antisymmetric mode, ``(a2 x + b2 y) B2(r)`` with ``xi_12 =
+        5.3314``, in the frames where it lowers the first mode's inlier RMS residual by
+        :data:`MODE2_GAIN` or more: its curvature inside the wall is 11 times the first
+        mode's, and where it opposes the first mode at the wall the surface inside rises
+        above the contact line, so a camera's upper edge is that silhouette, which no
+        first-mode surface gives. It always uses the ``ray_mean`` rule (the silhouette
+        is what it needs) and starts each frame again from its neighbours' solutions.
+        ``coef`` is the surface on the wall, ``(c, a1 + a2, b1 + b2)``.
     levels : {"shared", "camera"}
         ``"shared"``: one level ``c`` for all cameras. ``"camera"``: each camera's
         points get their own level ``c_k`` (a nuisance parameter: an edge that sits the
@@ -459,10 +477,22 @@ def fit_planes(
         mean height along the ray's exponential path distribution equal the ray's, from
         its silhouette point where it has one (:func:`ray_mean_terms`). The two are the
         same for a plane, so ``shape="plane"`` ignores it.
+    mode2 : array-like, shape (n_frames, 2), optional
+        ``shape="bessel2"``: hold the second mode's wall slopes ``(a2, b2)`` at these
+        values (e.g. a joint fit's :attr:`PlaneFit.mode2`, for one camera alone) and
+        fit the rest; ``init`` is then the surface on the wall. Default: fitted.
 
     Returns
     -------
     PlaneFit
+
+    Raises
+    ------
+    ShapeError
+        ``depth`` or ``mode2`` does not match the cameras or the frames.
+    ConfigError
+        An unknown ``shape``, ``levels`` or ``edge_rule``, or ``shape="bessel2"``
+        without ``depth``.
     """
     if depth is not None and len(depth) != len(cams):
         msg = f"depth has {len(depth)} values for {len(cams)} cameras"
@@ -473,6 +503,23 @@ def fit_planes(
     if edge_rule not in ("point", "ray_mean"):
         msg = f"edge_rule must be 'point' or 'ray_mean', got {edge_rule!r}"
         raise ConfigError(msg)
+    if shape not in ("plane", "bessel", "bessel2"):
+        msg = f"shape must be 'plane', 'bessel' or 'bessel2', got {shape!r}"
+        raise ConfigError(msg)
+    if shape == "bessel2":
+        return _fit_planes_bessel2(
+            cams,
+            radius,
+            init=init,
+            max_offset=max_offset,
+            huber=huber,
+            min_scale=min_scale,
+            min_points=min_points,
+            correlation_length=correlation_length,
+            depth=depth,
+            levels=levels,
+            mode2=mode2,
+        )
     ray_mean = edge_rule == "ray_mean" and shape == "bessel" and depth is not None
     pts = []
     samples = []
@@ -585,6 +632,409 @@ def fit_planes(
         frac,
         cov,
         lev if levels == "camera" else None,
+    )
+
+
+#: ``shape="bessel2"``: the second mode is used in a frame only where it lowers the first
+#: mode's inlier RMS residual by at least this factor. Chosen on both generators (issue 15,
+#: Session 6): generator 2's interior silhouettes read 2-3x; generator 1's Bessel takes,
+#: which have no second mode, use it in 0-8 % of their frames.
+MODE2_GAIN = 1.4
+
+#: ``shape="bessel2"``: Huber IRLS steps per start, restarts from the neighbouring frames.
+_TWO_MODE_ITER = 12
+_TWO_MODE_SWEEPS = 2
+
+#: ``shape="bessel2"``: frames per block (bounds the chord samples' memory).
+_TWO_MODE_BLOCK = 48
+
+
+def _two_mode_samples(
+    near: NDArray[np.float64], far: NDArray[np.float64], radius: float
+) -> NDArray[np.float32]:
+    """Design terms ``(x B1, y B1, x B2, y B2, z)`` at points along each chord.
+
+    Returns shape (5, n, p, k), float32, at ``k`` evenly spaced points from ``near`` to
+    ``far`` (:data:`_SILHOUETTE_SAMPLES`); they do not depend on the surface.
+    """
+    sk = np.linspace(0.0, 1.0, _SILHOUETTE_SAMPLES)
+    p = near[..., None, :] + sk[:, None] * (far - near)[..., None, :]
+    rho = np.hypot(p[..., 0], p[..., 1]) / radius
+    b1, b2 = bessel_shape(rho), bessel_shape(rho, XI_12)
+    return np.stack(
+        [p[..., 0] * b1, p[..., 1] * b1, p[..., 0] * b2, p[..., 1] * b2, p[..., 2]]
+    ).astype(np.float32)
+
+
+def _two_mode_terms(
+    near: NDArray[np.float64],
+    far: NDArray[np.float64],
+    samples: NDArray[np.float32],
+    level: NDArray[np.float64],
+    slopes: NDArray[np.float64],
+    depth: float,
+    radius: float,
+) -> NDArray[np.float64]:
+    """Ray-mean design terms of one camera's edge rays on the two-mode surface.
+
+    The surface is ``z = c + (a1 x + b1 y) B1(r) + (a2 x + b2 y) B2(r)`` with
+    ``slopes = (a1, b1, a2, b2)`` per frame, shape (n, 4), and ``level`` ``c``, shape
+    (n,). As :func:`ray_mean_terms`: the chord is in the liquid from the wall point
+    lower relative to the surface (on the wall both modes are the plane
+    ``(a1 + a2, b1 + b2)``), from its point deepest below the surface where that lies
+    inside the cylinder (a silhouette), and the terms are means over an exponential
+    path of mean ``depth``, cut at the chord's end. Returns shape (5, n, p): ``E[x B1]``,
+    ``E[y B1]``, ``E[x B2]``, ``E[y B2]``, ``E[P_z]``. The terms at each node are
+    interpolated linearly between ``samples`` (:func:`_two_mode_samples`, about 2 mm
+    apart on the chord; ``x``, ``y``, ``z`` are linear along it, so only the Bessel
+    factors are interpolated).
+    """
+    c = level[:, None]
+    aw = (slopes[:, 0] + slopes[:, 2])[:, None]
+    bw = (slopes[:, 1] + slopes[:, 3])[:, None]
+    g_near = near[..., 2] - (c + aw * near[..., 0] + bw * near[..., 1])
+    g_far = far[..., 2] - (c + aw * far[..., 0] + bw * far[..., 1])
+    use_near = g_near < g_far
+    length = np.linalg.norm(far - near, axis=-1)
+    k = samples.shape[-1]
+    # depth below the surface at the samples, from the low wall point on
+    sl = slopes.T.astype(np.float32)[:, :, None, None]
+    h = (c[..., None].astype(np.float32) - samples[4]) + (sl * samples[:4]).sum(axis=0)
+    h = np.where(use_near[..., None], h, h[..., ::-1])
+    h = np.where(np.isfinite(h), h, -np.inf)
+    j = np.argmax(h, axis=-1)
+    deeper = np.take_along_axis(h, j[..., None], axis=-1)[..., 0] > h[..., 0] + 1e-7
+    inner = deeper & (j > 0) & (j < k - 1)
+    # the deepest point between the samples: the parabola through the three around it
+    jc = np.clip(j, 1, k - 2)
+    hm, h0, hp = (
+        np.take_along_axis(h, (jc + d)[..., None], axis=-1)[..., 0] for d in (-1, 0, 1)
+    )
+    with np.errstate(invalid="ignore", divide="ignore"):
+        step = np.clip(0.5 * (hm - hp) / (hm - 2.0 * h0 + hp), -0.5, 0.5)
+    step = np.where(np.isfinite(step), step, 0.0)
+    s0 = np.where(inner, (j + step) / (k - 1), 0.0)
+    if depth == 0.0:
+        nodes, weights = np.zeros(1), np.ones(1)
+    else:
+        nodes, weights = _LAGUERRE
+    with np.errstate(invalid="ignore", divide="ignore"):
+        # fraction of the chord from the low point at each node, cut at the chord's end
+        frac = s0[..., None] + np.minimum(
+            depth * nodes / length[..., None], 1.0 - s0[..., None]
+        )
+    q = np.where(use_near[..., None], frac, 1.0 - frac) * (k - 1)
+    q = np.nan_to_num(q, nan=0.0)
+    idx = np.clip(np.floor(q), 0, k - 2).astype(np.intp)
+    w = q - idx
+    out = np.empty((5, *length.shape))
+    for t in range(5):
+        lo = np.take_along_axis(samples[t], idx, axis=-1)
+        hi = np.take_along_axis(samples[t], idx + 1, axis=-1)
+        out[t] = ((1.0 - w) * lo + w * hi) @ weights
+    out[:, ~np.isfinite(length)] = np.nan
+    return out
+
+
+@dataclass(frozen=True)
+class _TwoModeResult:
+    """One start of the two-mode IRLS: parameters and final statistics per frame."""
+
+    par: NDArray[np.float64]  # (n, n_lev + 4): levels, a1, b1, a2, b2
+    rms: NDArray[np.float64]
+    frac: NDArray[np.float64]
+    n_points: NDArray[np.int64]
+    cov: NDArray[np.float64]  # (n, 3, 3) of (c, a1 + a2, b1 + b2)
+
+
+def _two_mode_irls(
+    pts: list[tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float32]]],
+    radius: float,
+    par0: NDArray[np.float64],
+    depth: Sequence[float],
+    n_lev: int,
+    *,
+    free2: bool,
+    huber: float,
+    min_scale: float,
+    min_points: int,
+    correlation_length: float,
+) -> _TwoModeResult:
+    """Huber IRLS of the two-mode surface on a block of frames, from ``par0``.
+
+    ``free2=False`` holds ``(a2, b2)`` at ``par0``'s values (a first-mode fit on top of
+    a known second mode).
+    """
+    n = par0.shape[0]
+    npar = n_lev + 4
+    free = np.ones(npar, dtype=bool)
+    if not free2:
+        free[n_lev + 2 :] = False
+    par = par0.copy()
+
+    def design() -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        blocks_a, blocks_z = [], []
+        for k, (near, far, smp) in enumerate(pts):
+            lev = par[:, k if n_lev > 1 else 0]
+            e = _two_mode_terms(
+                near, far, smp, lev, par[:, n_lev:], float(depth[k]), radius
+            )
+            a = np.zeros((*e.shape[1:], npar))
+            a[..., k if n_lev > 1 else 0] = 1.0
+            a[..., n_lev:] = np.moveaxis(e[:4], 0, -1)
+            blocks_a.append(a)
+            blocks_z.append(e[4])
+        return np.concatenate(blocks_a, axis=1), np.concatenate(blocks_z, axis=1)
+
+    def residuals(
+        a: NDArray[np.float64], z: NDArray[np.float64]
+    ) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
+        valid = np.isfinite(z) & np.isfinite(a).all(axis=-1)
+        r = np.where(valid, z - np.einsum("npk,nk->np", np.nan_to_num(a), par), np.nan)
+        with np.errstate(all="ignore"):
+            scale = np.maximum(1.4826 * _nanmedian_rows(np.abs(r)), min_scale)
+        return valid, r, np.where(np.isfinite(scale), scale, min_scale)
+
+    def normal(a: NDArray[np.float64], w: NDArray[np.float64]) -> NDArray[np.float64]:
+        m = np.einsum("np,npi,npj->nij", w, a, a)
+        if n_lev > 1:
+            m[:, :n_lev, :n_lev] += _LEVEL_TIE * (
+                n_lev * np.eye(n_lev) - np.ones((n_lev, n_lev))
+            )
+        return np.asarray(m + np.eye(npar)[None] * 1e-12, dtype=np.float64)
+
+    for it in range(_TWO_MODE_ITER + 1):
+        a, z = design()
+        valid, r, scale = residuals(a, z)
+        u = np.abs(np.nan_to_num(r)) / (huber * scale[:, None])
+        w = np.where(valid, np.where(u <= 1.0, 1.0, 1.0 / np.maximum(u, 1e-12)), 0.0)
+        if it == _TWO_MODE_ITER:
+            break
+        a0 = np.where(valid[..., None], a, 0.0)
+        zk = np.where(valid, z, 0.0) - np.einsum(
+            "npk,nk->np", a0[..., ~free], par[:, ~free]
+        )
+        af = a0[..., free]
+        m = normal(a0, w)[:, free][:, :, free]
+        rhs = np.einsum("np,npi,np->ni", w, af, zk)
+        ok = (valid.sum(axis=1) >= min_points) & (np.linalg.cond(m) < 1e12)
+        if ok.any():
+            sol = np.linalg.solve(m[ok], rhs[ok][..., None])[..., 0]
+            upd = par[ok]
+            upd[:, free] = sol
+            par[ok] = np.where(np.isfinite(upd), upd, par[ok])
+    n_pts = valid.sum(axis=1)
+    inl = valid & (np.abs(np.nan_to_num(r, nan=np.inf)) <= 3 * scale[:, None])
+    rms = np.sqrt(
+        np.nansum(np.where(inl, r, 0.0) ** 2, axis=1) / np.maximum(inl.sum(axis=1), 1)
+    )
+    frac = inl.sum(axis=1) / np.maximum(n_pts, 1)
+    m = normal(np.where(valid[..., None], a, 0.0), w)[:, free][:, :, free]
+    # (c, a_w, b_w) from the free parameters: c the mean level, a_w = a1 + a2, ...
+    jac = np.zeros((3, npar))
+    jac[0, :n_lev] = 1.0 / n_lev
+    jac[1, n_lev] = jac[1, n_lev + 2] = 1.0
+    jac[2, n_lev + 1] = jac[2, n_lev + 3] = 1.0
+    jac = jac[:, free]
+    cov = np.full((n, 3, 3), np.nan)
+    okc = np.linalg.cond(m) < 1e12
+    if okc.any():
+        full = (
+            np.linalg.inv(m[okc])
+            * scale[okc, None, None] ** 2
+            * max(correlation_length, 1.0)
+        )
+        cov[okc] = jac @ full @ jac.T
+    bad = n_pts < min_points
+    par[bad] = np.nan
+    rms[bad] = np.nan
+    return _TwoModeResult(par, rms, frac, n_pts.astype(np.int64), cov)
+
+
+_TWO_MODE_FIELDS = ("par", "rms", "frac", "n_points", "cov")
+
+#: ``shape="bessel2"``: a frame is restarted from its neighbours' solutions when its
+#: inlier RMS exceeds the block's median by this factor.
+_RESTART_RMS = 1.2
+
+
+def _take(res: _TwoModeResult, sel: NDArray[np.bool_]) -> _TwoModeResult:
+    """Return the frames ``sel`` of ``res``."""
+    return _TwoModeResult(*(getattr(res, f)[sel] for f in _TWO_MODE_FIELDS))
+
+
+def _put(
+    res: _TwoModeResult, sel: NDArray[np.bool_], new: _TwoModeResult
+) -> _TwoModeResult:
+    """Return ``res`` with the frames ``sel`` replaced by ``new``."""
+    out = []
+    for f in _TWO_MODE_FIELDS:
+        a = getattr(res, f).copy()
+        a[sel] = getattr(new, f)
+        out.append(a)
+    return _TwoModeResult(*out)
+
+
+def _two_mode_starts(
+    blk: list[tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float32]]],
+    radius: float,
+    par0: NDArray[np.float64],
+    depth: Sequence[float],
+    n_lev: int,
+    *,
+    free2: bool,
+    **kw: float | int,
+) -> _TwoModeResult:
+    """:func:`_two_mode_irls` from ``par0``, then from each frame's neighbours' results.
+
+    The edge's wall side and its silhouette depend on the surface, so one start can end
+    in a surface that explains a frame's edge worse than its neighbour's does. Each
+    sweep restarts the frames whose inlier RMS is more than :data:`_RESTART_RMS` times
+    the block's median from the previous and then the next frame's solution, and keeps
+    the lower RMS.
+    """
+
+    def run(sel: NDArray[np.bool_], start: NDArray[np.float64]) -> _TwoModeResult:
+        sub = [(near[sel], far[sel], smp[:, sel]) for near, far, smp in blk]
+        return _two_mode_irls(
+            sub,
+            radius,
+            start,
+            depth,
+            n_lev,
+            free2=free2,
+            huber=float(kw["huber"]),
+            min_scale=float(kw["min_scale"]),
+            min_points=int(kw["min_points"]),
+            correlation_length=float(kw["correlation_length"]),
+        )
+
+    n = par0.shape[0]
+    best = run(np.ones(n, dtype=bool), par0)
+    for _ in range(_TWO_MODE_SWEEPS):
+        for shift in (1, -1):
+            with np.errstate(invalid="ignore"):
+                sel = ~(best.rms <= _RESTART_RMS * np.nanmedian(best.rms))
+            if not sel.any() or sel.all():
+                continue
+            start = np.roll(best.par, shift, axis=0)
+            start = np.where(np.isfinite(start), start, par0)
+            if not free2:
+                start[:, n_lev + 2 :] = par0[:, n_lev + 2 :]
+            new = run(sel, start[sel])
+            old = _take(best, sel)
+            better = np.isfinite(new.rms) & ~(new.rms >= old.rms - 1e-9)
+            idx = np.flatnonzero(sel)[better]
+            mask = np.zeros(n, dtype=bool)
+            mask[idx] = True
+            best = _put(best, mask, _take(new, better))
+    return best
+
+
+def _fit_two_modes(
+    pts: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
+    radius: float,
+    init: NDArray[np.float64],
+    depth: Sequence[float],
+    n_lev: int,
+    mode2: NDArray[np.float64] | None,
+    **kw: float | int,
+) -> PlaneFit:
+    """``fit_planes(shape="bessel2")``: the first mode, and the second where needed.
+
+    Frames are fitted in blocks of :data:`_TWO_MODE_BLOCK` (the chord samples of a
+    block are computed once for all its starts).
+    """
+    n = init.shape[0]
+    par0 = np.zeros((n, n_lev + 4))
+    par0[:, :n_lev] = init[:, :1]
+    par0[:, n_lev : n_lev + 2] = init[:, 1:]
+    if mode2 is not None:
+        par0[:, n_lev + 2 :] = np.nan_to_num(mode2)
+        par0[:, n_lev : n_lev + 2] -= par0[:, n_lev + 2 :]
+    parts = []
+    for i0 in range(0, n, _TWO_MODE_BLOCK):
+        sl = slice(i0, min(i0 + _TWO_MODE_BLOCK, n))
+        blk = [
+            (near[sl], far[sl], _two_mode_samples(near[sl], far[sl], radius))
+            for near, far in pts
+        ]
+        one = _two_mode_starts(blk, radius, par0[sl], depth, n_lev, free2=False, **kw)
+        if mode2 is not None:
+            parts.append(one)
+            continue
+        start = np.where(np.isfinite(one.par), one.par, par0[sl])
+        two = _two_mode_starts(blk, radius, start, depth, n_lev, free2=True, **kw)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            use2 = np.nan_to_num(one.rms / two.rms) >= MODE2_GAIN
+        parts.append(_put(one, use2, _take(two, use2)))
+    res = _TwoModeResult(
+        *(np.concatenate([getattr(p, f) for p in parts]) for f in _TWO_MODE_FIELDS)
+    )
+    par = res.par
+    lev = par[:, :n_lev]
+    coef = np.column_stack(
+        [
+            lev.mean(axis=1),
+            par[:, n_lev] + par[:, n_lev + 2],
+            par[:, n_lev + 1] + par[:, n_lev + 3],
+        ]
+    )
+    return PlaneFit(
+        coef,
+        res.rms,
+        res.n_points,
+        res.frac,
+        res.cov,
+        lev if n_lev > 1 else None,
+        par[:, n_lev + 2 :].copy(),
+    )
+
+
+def _fit_planes_bessel2(
+    cams: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
+    radius: float,
+    *,
+    init: npt.ArrayLike,
+    max_offset: float,
+    huber: float,
+    min_scale: float,
+    min_points: int,
+    correlation_length: float,
+    depth: Sequence[float] | None,
+    levels: Literal["shared", "camera"],
+    mode2: npt.ArrayLike | None,
+) -> PlaneFit:
+    """:func:`fit_planes` with ``shape="bessel2"`` (arguments checked there)."""
+    if depth is None:
+        msg = "shape='bessel2' needs an edge depth (depth=...), got None"
+        raise ConfigError(msg)
+    pts = []
+    for origin, dirs in cams:
+        near, far, off = wall_intersections(origin, dirs, radius)
+        keep = off < max_offset
+        near[~keep] = np.nan
+        far[~keep] = np.nan
+        pts.append((near, far))
+    n = pts[0][0].shape[0]
+    m2 = None
+    if mode2 is not None:
+        m2 = np.asarray(mode2, dtype=np.float64)
+        if m2.shape != (n, 2):
+            msg = f"Expected mode2 with shape ({n}, 2), got shape {m2.shape}"
+            raise ShapeError(msg)
+    init_c = np.array(np.broadcast_to(np.asarray(init, dtype=np.float64), (n, 3)))
+    return _fit_two_modes(
+        pts,
+        radius,
+        init_c,
+        depth,
+        len(pts) if levels == "camera" else 1,
+        m2,
+        huber=huber,
+        min_scale=min_scale,
+        min_points=min_points,
+        correlation_length=correlation_length,
     )
 
 
