@@ -480,7 +480,9 @@ def fit_planes(
     mode2 : array-like, shape (n_frames, 2), optional
         ``shape="bessel2"``: hold the second mode's wall slopes ``(a2, b2)`` at these
         values (e.g. a joint fit's :attr:`PlaneFit.mode2`, for one camera alone) and
-        fit the rest; ``init`` is then the surface on the wall. Default: fitted.
+        fit the rest; ``init`` is then the surface on the wall, and the fit is a refit
+        from it in ``n_iter`` steps, without restarts. Default: fitted, with
+        :data:`_TWO_MODE_ITER` steps per start (``n_iter`` is not used).
 
     Returns
     -------
@@ -512,6 +514,7 @@ def fit_planes(
             radius,
             init=init,
             max_offset=max_offset,
+            n_iter=n_iter,
             huber=huber,
             min_scale=min_scale,
             min_points=min_points,
@@ -759,6 +762,7 @@ def _two_mode_irls(
     min_scale: float,
     min_points: int,
     correlation_length: float,
+    n_iter: int = _TWO_MODE_ITER,
 ) -> _TwoModeResult:
     """Huber IRLS of the two-mode surface on a block of frames, from ``par0``.
 
@@ -803,12 +807,12 @@ def _two_mode_irls(
             )
         return np.asarray(m + np.eye(npar)[None] * 1e-12, dtype=np.float64)
 
-    for it in range(_TWO_MODE_ITER + 1):
+    for it in range(n_iter + 1):
         a, z = design()
         valid, r, scale = residuals(a, z)
         u = np.abs(np.nan_to_num(r)) / (huber * scale[:, None])
         w = np.where(valid, np.where(u <= 1.0, 1.0, 1.0 / np.maximum(u, 1e-12)), 0.0)
-        if it == _TWO_MODE_ITER:
+        if it == n_iter:
             break
         a0 = np.where(valid[..., None], a, 0.0)
         zk = np.where(valid, z, 0.0) - np.einsum(
@@ -959,10 +963,25 @@ def _fit_two_modes(
             (near[sl], far[sl], _two_mode_samples(near[sl], far[sl], radius))
             for near, far in pts
         ]
-        one = _two_mode_starts(blk, radius, par0[sl], depth, n_lev, free2=False, **kw)
         if mode2 is not None:
-            parts.append(one)
+            # a refit from ``init`` (one camera started from the joint fit)
+            parts.append(
+                _two_mode_irls(
+                    blk,
+                    radius,
+                    par0[sl],
+                    depth,
+                    n_lev,
+                    free2=False,
+                    huber=float(kw["huber"]),
+                    min_scale=float(kw["min_scale"]),
+                    min_points=int(kw["min_points"]),
+                    correlation_length=float(kw["correlation_length"]),
+                    n_iter=int(kw["n_iter"]),
+                )
+            )
             continue
+        one = _two_mode_starts(blk, radius, par0[sl], depth, n_lev, free2=False, **kw)
         start = np.where(np.isfinite(one.par), one.par, par0[sl])
         two = _two_mode_starts(blk, radius, start, depth, n_lev, free2=True, **kw)
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -997,6 +1016,7 @@ def _fit_planes_bessel2(
     *,
     init: npt.ArrayLike,
     max_offset: float,
+    n_iter: int,
     huber: float,
     min_scale: float,
     min_points: int,
@@ -1031,6 +1051,7 @@ def _fit_planes_bessel2(
         depth,
         len(pts) if levels == "camera" else 1,
         m2,
+        n_iter=n_iter,
         huber=huber,
         min_scale=min_scale,
         min_points=min_points,
