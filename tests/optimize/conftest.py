@@ -16,7 +16,13 @@ from sloshlab.design import DesignPath
 from sloshlab.robots import get_robot
 from sloshlab.robots.checks import check_joint_trajectory
 from sloshlab.sloshing import Container
-from sloshlab.sloshing.tray import Tray, TrayContainer, lab_tray_2025
+from sloshlab.sloshing.tray import (
+    Tray,
+    TrayContainer,
+    lab_tray_2025,
+    predict_trays,
+    tray_motions_batch,
+)
 from sloshlab.trajectory.io import read_joint_csv
 
 #: A Smart SiX configuration the small test paths start from [rad].
@@ -93,6 +99,26 @@ def written_tray_poses(
     q = np.vstack([jt.q, np.repeat(jt.q[-1:], int(round(rest / dt)), axis=0)])
     t = np.arange(q.shape[0]) * dt
     return t, robot.fk(q) @ lab_tray_2025().flange2tcp, jt.q.shape[0]
+
+
+def check_turned_arc(out: Path, summary: dict[str, Any], peak_max: float) -> None:
+    """Check a turned lab-arc optimum from ``OUT/joints.csv`` alone.
+
+    The joints pass :func:`written_tray_poses`' limit check; FK -> tray poses ->
+    container motions -> multimode gives every peak ``<= peak_max`` [m] and the
+    summary's multimode peaks within 1 %; the tray turns by more than 3 deg and is
+    upright, as the path, at both ends (within 0.5 deg).
+    """
+    tray = lab_tray_2025()
+    t, T, n = written_tray_poses(out, summary["duration_s"])
+    ms = tray_motions_batch(t, T[None], tray)
+    peaks = predict_trays(ms, tray, "multimode")[0].peaks
+    assert peaks.max() <= peak_max + 1e-5, peaks
+    reported = [c["peaks_mm_by_model"]["multimode"] for c in summary["containers"]]
+    np.testing.assert_allclose(peaks * 1e3, reported, rtol=0.01)
+    tilt = np.degrees(np.arccos(np.clip(T[:n, 2, 2], -1, 1)))
+    assert float(np.abs(tilt - tilt[0]).max()) > 3.0
+    assert abs(float(tilt[-1] - tilt[0])) < 0.5
 
 
 def run_optimize(args: Sequence[str], out: Path) -> tuple[int, dict[str, Any]]:

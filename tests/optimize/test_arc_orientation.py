@@ -14,10 +14,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
-from sloshlab.sloshing.tray import lab_tray_2025, predict_trays, tray_motions_batch
-from tests.optimize.conftest import run_lab_arc, written_tray_poses
+from tests.optimize.conftest import check_turned_arc, run_lab_arc
 
 
 def test_lab_arc_with_a_free_orientation_is_pinned_and_holds_from_the_written_joints(
@@ -51,15 +48,6 @@ def test_lab_arc_with_a_free_orientation_is_pinned_and_holds_from_the_written_jo
     report = (out / "report.md").read_text()
     assert "* free orientation: 4 coefficients per axis, pivot tcp" in report
     assert "rigid-body bound with the orientation free" in report
-    # independent: from the written joints only (FD joint check included)
-    tray = lab_tray_2025()
-    t, T, n = written_tray_poses(out, dur)
-    ms = tray_motions_batch(t, T[None], tray)
-    peaks = predict_trays(ms, tray, "multimode")[0].peaks
-    assert peaks.max() <= 0.015 - 0.0005 + 1e-5, peaks
-    reported = [c["peaks_mm_by_model"]["multimode"] for c in s["containers"]]
-    np.testing.assert_allclose(peaks * 1e3, reported, rtol=0.01)
-    # the tray really turns, and is upright (as the path) at both ends
-    tilt = np.degrees(np.arccos(np.clip(T[:n, 2, 2], -1, 1)))
-    assert float(np.abs(tilt - tilt[0]).max()) > 3.0
-    assert abs(float(tilt[-1] - tilt[0])) < 0.5
+    # independent: from the written joints only (FD joint check included); the tray
+    # really turns, and is upright (as the path) at both ends
+    check_turned_arc(out, s, 0.015 - 0.0005)

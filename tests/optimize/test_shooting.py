@@ -79,7 +79,12 @@ def test_the_problems_liquid_is_sloshlabs_multimode_on_a_turned_motion() -> None
     """The lab tray, a 1.2 s law with a tilt: CasADi's RK4 at T/60 vs sloshlab at 2 ms.
 
     Independent of the optimiser: the same controls are realised by sloshlab
-    (its own IK of the turned poses, FK, container motions, numba multimode).
+    (its own IK of the turned poses, FK, container motions, numba multimode). The
+    law brakes hard up to its last instant (a bang-bang ``s''``) and the tilt's
+    direction turns, so the two things the problem's kinematics must get right show:
+    the path's derivatives at ``s = 1`` (a B-spline's vanish past its grid) and the
+    twist of its frame (the minimal rotation from ``z`` spins about the axis; the
+    liquid's equations hold in a twist-free frame).
     """
     robot = get_robot("smartsix")
     tray = lab_tray_2025()
@@ -88,13 +93,13 @@ def test_the_problems_liquid_is_sloshlabs_multimode_on_a_turned_motion() -> None
     path = DesignPath.from_joints(robot, q, tray.flange2tcp)
     opts = replace(SMALL, orientation="free", orientation_pivot="tcp", eta_lim=0.02)
     n, T = 60, 1.2
-    tau = (np.arange(n) + 0.5) / n
     ctl = np.zeros((3, n))
-    ctl[0] = (420 * tau**2 - 1680 * tau**3 + 2100 * tau**4 - 840 * tau**5) / T**2
-    # a tilt that returns upright at rest: +c, -c, -c, +c in quarters
-    quarter = np.repeat([1.0, -1.0, -1.0, 1.0], n // 4)
-    ctl[1] = 0.8 * quarter
-    ctl[2] = -0.5 * quarter
+    ctl[0] = np.where(np.arange(n) < n // 2, 4.0, -4.0) / T**2  # s(T) = 1, at rest
+    # a tilt that returns upright at rest, its direction turning: alpha +c, -c, -c,
+    # +c in quarters, beta the same in sixths over the first two thirds
+    pattern = np.array([1.0, -1.0, -1.0, 1.0])
+    ctl[1] = 0.8 * np.repeat(pattern, n // 4)
+    ctl[2, : 4 * (n // 6)] = -1.2 * np.repeat(pattern, n // 6)
     law = ShootingLaw(T, tuple(tuple(c) for c in ctl.T))
     tab = _tables(path, opts, np.zeros(3))
     pb = _problem(tab, tray, np.zeros(3))
@@ -108,9 +113,12 @@ def test_the_problems_liquid_is_sloshlabs_multimode_on_a_turned_motion() -> None
     ref = np.stack([np.interp(t_nodes, mo.t, eta[:, j]) for j in range(4)])
     peak = float(eta.max())
     assert peak > 0.004  # the liquid really moves
-    # the node values agree to 2 % of the peak, the peaks to 3 %
-    assert np.abs(inner - ref).max() <= 0.02 * peak, np.abs(inner - ref).max()
-    np.testing.assert_allclose(inner.max(axis=1), eta.max(axis=0), rtol=0.03)
+    # measured: node values within 0.10 % of the peak (1.3 % before the two fixes)
+    err = np.abs(inner - ref).max() / peak
+    assert err <= 0.003, err
+    # the constrained points (after every substep, the tail's nodes) miss the peaks
+    # between them by 0.01-0.19 % here
+    np.testing.assert_allclose(roll["eta"].max(axis=1), eta.max(axis=0), rtol=0.005)
 
 
 def test_small_problem_optimum_holds_independently_and_beats_cobyla(
@@ -135,10 +143,11 @@ def test_small_problem_optimum_holds_independently_and_beats_cobyla(
     # far from the joint limits: the liquid (with the check's tightening) limits it
     assert res.evaluation.speed_ratio < 0.9 and res.evaluation.accel_ratio < 0.9
     assert 0.0 <= res.evaluation.margin < 0.2
-    # measured 1.284 s (2 rounds of 200 iterations, the second after tightening the
-    # internal limit by the check's excess, which leaves 0.57 mm unused); COBYLA on
-    # the knot law 1.544 s, the thesis law 1.630 s
-    assert res.duration <= 1.31
+    # measured 1.154 s (2 rounds, 85 + 53 iterations: the first misses the check by
+    # 0.17 mm, the peaks between its constrained points; the second's internal limit
+    # is lowered by that bias and leaves 0.03 mm); COBYLA on the knot law 1.544 s,
+    # the thesis law 1.630 s
+    assert res.duration <= 1.17
     cob = optimize_motion(
         path, tray, replace(SMALL, ocp_solver="cobyla"), baseline=False
     )

@@ -509,10 +509,19 @@ def _run(args: argparse.Namespace) -> int:
     ori = summary.get("orientation")
     if ori is not None:
         rbo = ori["rigid_body_bound_free_orientation_s"]
+        what = (
+            "free in time (IPOPT)"
+            if ori["knots_per_axis"] is None
+            else f"{ori['knots_per_axis']} per axis"
+        )
+        bound = (
+            "not computed"
+            if rbo is None
+            else f"{rbo:.3f} s (no tilt {summary['rigid_body_bound_s']:.3f} s)"
+        )
         print(
-            f"free orientation ({ori['knots_per_axis']} per axis, pivot "
-            f"{ori['pivot']}): max tilt {ori['max_tilt_deg']:.2f} deg; rigid-body "
-            f"bound with it {rbo:.3f} s (no tilt {summary['rigid_body_bound_s']:.3f} s)"
+            f"free orientation ({what}, pivot {ori['pivot']}): max tilt "
+            f"{ori['max_tilt_deg']:.2f} deg; rigid-body bound with it {bound}"
         )
     v = summary.get("verification")
     if v is not None:

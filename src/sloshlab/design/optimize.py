@@ -205,6 +205,15 @@ class DesignPath:
             sp(sc, 2) * (sd**2)[..., None] + d1 * sdd[..., None],
         )
 
+    def extrapolated(self, s: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Joint positions [rad] at progress ``s``, continued past ``[0, 1]``.
+
+        Beyond the ends the end pieces' cubics continue the path, so that a table of
+        it keeps its derivatives at ``s = 0`` and ``1`` (where :meth:`joints` clips).
+        Shape ``s.shape + (6,)``.
+        """
+        return np.asarray(self._spline(s), dtype=np.float64)
+
 
 @dataclass(frozen=True, slots=True)
 class Candidate:
@@ -385,7 +394,8 @@ class DesignOptions:
         ``ocp_solver="ipopt"``: intervals ``N`` of the law; values of ``s`` of the
         joint table; its tilt range [rad] (and the tilt's bound); the share of
         ``v_max`` and ``a_max`` imposed inside the problem (the check uses the
-        whole); solves at most (each after tightening what sloshlab's check found
+        whole; 0.97: the quadratic tilt fit of the joints reads q1's acceleration
+        2-3 % low on the lab's arc); solves at most (each after tightening what sloshlab's check found
         violated).
     ocp_substeps : int
         ``ocp_solver="ipopt"``: RK4 steps of the liquid per interval (its inputs at
@@ -493,7 +503,7 @@ class DesignOptions:
     ocp_intervals: int = 60
     ocp_table_s: int = 200
     ocp_tilt_max: float = 0.35
-    ocp_limit_use: float = 0.98
+    ocp_limit_use: float = 0.97
     ocp_rounds: int = 3
     ocp_substeps: int = 2
     ipopt_iterations: int = 400

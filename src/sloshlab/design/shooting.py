@@ -16,16 +16,23 @@ Formulation (``N`` intervals of ``T / N``, ``T`` free):
 * joints without IK inside the problem: sloshlab's IK of the turned path
   (:func:`~sloshlab.design.tilt.tilted_joints`) tabulated on ``ocp_table_s`` values of
   ``s`` times a square tilt grid, fitted per ``s`` by a quadratic in ``(alpha,
-  beta)`` and interpolated by cubic B-splines of ``s``; ``q'``, ``q''`` by exact
-  differentiation; position, speed and acceleration limits (times ``ocp_limit_use``)
-  at both ends of every interval;
+  beta)`` and interpolated by cubic B-splines of ``s`` (the tables run two samples
+  past both ends of the path: a B-spline's derivatives vanish outside its grid, and
+  the motion ends at ``s = 1`` exactly, braking); ``q'``, ``q''`` by exact
+  differentiation; position, speed and acceleration limits (times
+  ``ocp_limit_use``) at both ends of every interval;
 * liquid: the multimode equations of :mod:`sloshlab.sloshing.models.multimode` with
   sloshlab's parameters, per container, driven by the specific force, angular velocity
   and angular acceleration of the container's twist-free frame, all exact derivatives
-  of its pose; these 16-per-tray inputs are lifted to variables at the start, middle
-  and end of every interval (so RK4 needs no nested derivatives of the kinematics);
-  RK4 on the oscillators; the wall height at every node of the motion and of a rest
-  tail at most ``eta_lim - margin``;
+  of its pose. The problem's frame ``Q`` is the minimal rotation from world ``z`` to
+  the axis, which spins about it at ``w3`` when the tilt's direction turns, while the
+  equations hold in a twist-free frame (sloshlab's
+  :func:`~sloshlab.sloshing.motion.twist_free_frame`, by integration): written in
+  ``Q`` they gain the spin's Coriolis, Euler and centrifugal terms and ``W'`` gains
+  ``w3 J W`` (the wall height is the same in both). These ``3 n_c + 6`` inputs are lifted to variables at ``2 ocp_substeps + 1`` points of
+  every interval (so RK4 needs no nested derivatives of the kinematics); RK4 with
+  ``ocp_substeps`` substeps per interval; the wall height after every substep of the
+  motion and of a rest tail at most the internal limit;
 * objective: ``T`` plus ``1e-4`` times the mean squared control step (scaled).
 
 The internal model is always multimode. The result is then *checked by sloshlab
@@ -33,9 +40,12 @@ itself*, as every other law shape is (:func:`~sloshlab.design.optimize.evaluate_
 exact IK of the sampled law, finite-difference joint rates, every model of
 ``DesignOptions.models`` and every liquid variant of ``robust``); where the check
 fails, the fastest of a few uniform slow-downs of the law (``SLOWDOWNS``, up to 6 %)
-that passes is taken; if none does, the internal limits are tightened by the
-measured excess and the problem is solved again from the last solution
-(``ocp_rounds`` times at most).
+that passes is taken; if none does, the internal limits are tightened and the
+problem is solved again from the last solution (``ocp_rounds`` times at most): a
+container over the check's limit gets the check's limit less its bias, the check's peak
+less the problem's own liquid for the same controls (integrated from rest: what the
+problem cannot see, chiefly the peaks between its constrained points), and the joint
+limits are scaled by the check's worst ratio.
 """
 
 from __future__ import annotations
@@ -68,15 +78,15 @@ TAIL_DT = 0.02
 #: Slow-downs (duration factors) tried on a solve that fails sloshlab's check, before
 #: the internal limits are tightened and it is solved again.
 SLOWDOWNS = (1.002, 1.005, 1.01, 1.015, 1.02, 1.03, 1.04, 1.06)
+#: The first solve's internal limit is the check's less this [m]: the peaks between
+#: the constrained points, which the problem cannot see (0.01-0.1 mm on the lab's
+#: arc at 60 intervals and 2 substeps, 0.17 mm on a 20-interval problem).
+FIRST_ALLOWANCE = 1e-4
+#: Below the check's limit by this much more than the measured model bias, on a
+#: tightened round [m].
+BIAS_ALLOWANCE = 2e-5
 #: Weight of the mean squared control step in the objective [s per unit].
 SMOOTH_WEIGHT = 1e-4
-#: IPOPT's final statuses taken as a solution (the point is checked by sloshlab
-#: anyway; the status is reported).
-_SOLVED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-#: Constraints scaled to O(1) (the liquid in mm); off: SI units (see the notes).
-_SCALED = False
-#: More IPOPT options (a hook for experiments; empty in the product).
-_IPOPT_EXTRA: dict[str, Any] = {}
 
 
 @dataclass(frozen=True, slots=True)
@@ -234,10 +244,12 @@ def _tables(
     from sloshlab.design.orientation import oriented_poses
     from sloshlab.design.tilt import tilted_joints
 
-    ns = opts.ocp_table_s
-    s = np.linspace(0.0, 1.0, ns)
-    z = np.zeros(ns)
-    q0 = path.joints(s, z, z)[0]
+    # two samples past each end: a B-spline's derivatives vanish outside its grid,
+    # and the ends (s = 1 exactly, or a rounding past it) must keep the path's
+    ns = opts.ocp_table_s + 4
+    step = 1.0 / (opts.ocp_table_s - 1)
+    s = np.linspace(-2 * step, 1.0 + 2 * step, ns)
+    q0 = path.extrapolated(s)
     T0 = path.robot.fk(q0) @ path.flange2tcp
     pose = np.concatenate([T0[:, :3, 3], T0[:, :3, :3].reshape(ns, 9)], axis=1)
     if pivot is None:
@@ -337,6 +349,10 @@ def _problem(
     Wdm = Q.T @ Qdd
     W = ca.vertcat(0.5 * (Wm[2, 1] - Wm[1, 2]), 0.5 * (Wm[0, 2] - Wm[2, 0]))
     Wd = ca.vertcat(0.5 * (Wdm[2, 1] - Wdm[1, 2]), 0.5 * (Wdm[0, 2] - Wdm[2, 0]))
+    # Q spins about the axis (the minimal rotation from z is not twist-free): its
+    # spin and spin rate turn the liquid's equations (which hold in a twist-free
+    # frame) into Q's, below
+    spin = ca.vertcat(0.5 * (Wm[1, 0] - Wm[0, 1]), 0.5 * (Wdm[1, 0] - Wdm[0, 1]))
     params = [_params(_spec("multimode"), tc.container)[0] for tc in tray.containers]
     n_modes = int(params[0][0])
     if any(int(pv[0]) != n_modes for pv in params):
@@ -348,14 +364,15 @@ def _problem(
         od = ca.jtimes(o, zz, zd)
         odd = ca.jtimes(od, zz, zd) + ca.jtimes(o, zz, zdd)
         forces.append(Q.T @ (odd + ca.DM([0.0, 0.0, float(pv[1])])))
-    kin_out = ca.vertcat(*forces, W, Wd)
+    kin_out = ca.vertcat(*forces, W, Wd, spin)
     kin = ca.Function("kin", [zz, zd, zdd], [kin_out])
     nc = len(params)
-    nk = 3 * nc + 4
+    nk = 3 * nc + 6
     nsl = 4 * n_modes
     x = ca.SX.sym("x", nc * nsl)
     k = ca.SX.sym("k", nk)
     w1, w2, wd1, wd2 = k[3 * nc], k[3 * nc + 1], k[3 * nc + 2], k[3 * nc + 3]
+    w3, wd3 = k[3 * nc + 4], k[3 * nc + 5]
     ww = w1 * w1 + w2 * w2
     rhs = []
     etas = []
@@ -372,10 +389,13 @@ def _problem(
             v1, v2 = xs[2 * n_modes + 2 * i], xs[2 * n_modes + 2 * i + 1]
             kap = -(w * w / g) * (s3 - ww * H)
             dq += [v1, v2]
-            dv += [
-                -2 * zeta * w * v1 + (kap + w2 * w2) * q1 - w1 * w2 * q2 - H * wd2 - s1,
-                -2 * zeta * w * v2 + (kap + w1 * w1) * q2 - w1 * w2 * q1 + H * wd1 - s2,
-            ]
+            # in Q, spinning at w3: q_F = Rz(psi) q, psi' = w3, gives the Coriolis,
+            # Euler and centrifugal terms of the spin, and W'_F = Rz(psi) (W' + w3 J W)
+            c1 = 2 * (v2 + zeta * w * q2) * w3 + wd3 * q2 + w3 * w3 * q1 - H * w3 * w1
+            c2 = -2 * (v1 + zeta * w * q1) * w3 - wd3 * q1 + w3 * w3 * q2 - H * w3 * w2
+            f1 = -2 * zeta * w * v1 + (kap + w2 * w2) * q1 - w1 * w2 * q2 - H * wd2 - s1
+            f2 = -2 * zeta * w * v2 + (kap + w1 * w1) * q2 - w1 * w2 * q1 + H * wd1 - s2
+            dv += [f1 + c1, f2 + c2]
             e1 += gam * q1
             e2 += gam * q2
         rhs += [ca.vertcat(*dq), ca.vertcat(*dv)]
@@ -471,14 +491,21 @@ def _rollout(
     )
     nx = pb.nc * 4 * pb.n_modes
     X = np.zeros((nx, N + 1 + n_tail))
+    subs = []
     for k in range(N):
-        X[:, k + 1] = np.asarray(
-            pb.step(X[:, k], Kall[:, k * P : (k + 1) * P], h)[0]
-        ).ravel()
+        xn, sk = pb.step(X[:, k], Kall[:, k * P : (k + 1) * P], h)
+        X[:, k + 1] = np.asarray(xn).ravel()
+        subs.append(np.asarray(sk))
     kr = np.repeat(pb.k_rest[:, None], P, axis=1)
     for k in range(N, N + n_tail):
-        X[:, k + 1] = np.asarray(pb.step(X[:, k], kr, TAIL_DT)[0]).ravel()
-    return {"Z": Z, "Zd": Zd, "K": Kall, "X": X}
+        xn, sk = pb.step(X[:, k], kr, TAIL_DT)
+        X[:, k + 1] = np.asarray(xn).ravel()
+        subs.append(np.asarray(sk))
+    # the wall height where the problem constrains it: after every substep of the
+    # motion and of the tail
+    pts = np.concatenate(subs, axis=1)
+    eta = np.sqrt(np.maximum(np.asarray(pb.eta2.map(pts.shape[1])(pts)), 0.0))
+    return {"Z": Z, "Zd": Zd, "K": Kall, "X": X, "eta": eta}
 
 
 def _solve(
@@ -524,35 +551,22 @@ def _solve(
         ca.horzcat(U, U),
     )
     rep = (1, 2 * N)
-    # every constraint scaled to O(1): IPOPT's steps are then well conditioned
-    if _SCALED:
-        mid = ca.repmat(ca.DM((lo + hi) / 2), *rep)
-        half = ca.repmat(ca.DM((hi - lo) / 2), *rep)
-        opti.subject_to(opti.bounded(-1, ca.vec((q - mid) / half), 1))
-        opti.subject_to(opti.bounded(-1, ca.vec(qd / ca.repmat(ca.DM(vmax), *rep)), 1))
-    else:
-        opti.subject_to(
-            opti.bounded(ca.repmat(ca.DM(lo), *rep), q, ca.repmat(ca.DM(hi), *rep))
-        )
-        vm = ca.repmat(ca.DM(vmax), *rep)
-        opti.subject_to(opti.bounded(-vm, qd, vm))
+    opti.subject_to(
+        opti.bounded(ca.repmat(ca.DM(lo), *rep), q, ca.repmat(ca.DM(hi), *rep))
+    )
+    vm = ca.repmat(ca.DM(vmax), *rep)
+    opti.subject_to(opti.bounded(-vm, qd, vm))
     if opts.accel_limits and robot.acceleration_limits is not None:
         am = ca.repmat(
             ca.DM(robot.acceleration_limits * opts.accel_factor * limit_use), *rep
         )
-        if _SCALED:
-            opti.subject_to(opti.bounded(-1, ca.vec(qdd / am), 1))
-        else:
-            opti.subject_to(opti.bounded(-am, qdd, am))
+        opti.subject_to(opti.bounded(-am, qdd, am))
     T0, U0 = warm
     roll = _rollout(pb, T0, U0, Nt) if eta_max is not None else None
     if eta_max is not None:
         assert roll is not None
         nx = pb.nc * 4 * pb.n_modes
-        # the liquid's states in mm (and mm/s): O(1) like the rest
-        Xmm = opti.variable(nx, N + 1 + Nt)
-        xs = 1e-3 if _SCALED else 1.0
-        X = Xmm * xs
+        X = opti.variable(nx, N + 1 + Nt)
         P = pb.points
         K = opti.variable(pb.nk, P * N)
         # the kinematics at P points of every interval, interval-major (as _rollout)
@@ -569,22 +583,18 @@ def _solve(
             )
             == K
         )
-        opti.subject_to(Xmm[:, 0] == 0)
+        opti.subject_to(X[:, 0] == 0)
         step, subs = pb.step.map(N)(X[:, :N], K, h)
-        opti.subject_to(Xmm[:, 1 : N + 1] == step / xs)
+        opti.subject_to(X[:, 1 : N + 1] == step)
         kr = ca.repmat(ca.DM(pb.k_rest), 1, P)
-        tail, _ = pb.step.map(Nt)(X[:, N : N + Nt], kr, TAIL_DT)
-        opti.subject_to(Xmm[:, N + 1 :] == tail / xs)
-        # the wall height after every substep of the motion and at the tail's nodes
-        n_sub = subs.shape[1]
-        e2 = ca.horzcat(pb.eta2.map(n_sub)(subs), pb.eta2.map(Nt)(X[:, N + 1 :]))
-        if _SCALED:
-            lim2 = ca.repmat(ca.DM(1.0 / eta_max**2), 1, n_sub + Nt)
-            opti.subject_to(ca.vec(e2 * lim2) <= 1)
-        else:
-            lim2 = ca.repmat(ca.DM(eta_max**2), 1, n_sub + Nt)
-            opti.subject_to(ca.vec(e2) <= ca.vec(lim2))
-        opti.set_initial(Xmm, roll["X"] / xs)
+        tail, tail_subs = pb.step.map(Nt)(X[:, N : N + Nt], kr, TAIL_DT)
+        opti.subject_to(X[:, N + 1 :] == tail)
+        # the wall height after every substep of the motion and of the tail
+        n_sub = subs.shape[1] + tail_subs.shape[1]
+        e2 = pb.eta2.map(n_sub)(ca.horzcat(subs, tail_subs))
+        lim2 = ca.repmat(ca.DM(eta_max**2), 1, n_sub)
+        opti.subject_to(ca.vec(e2) <= ca.vec(lim2))
+        opti.set_initial(X, roll["X"])
         opti.set_initial(K, roll["K"])
     dU = U[:, 1:] - U[:, :-1]
     scale = ca.DM([1.0, 10.0, 10.0][:nz])
@@ -607,7 +617,6 @@ def _solve(
             "tol": 1e-7,
             "print_level": 0,
             "sb": "yes",
-            **_IPOPT_EXTRA,
         },
     )
     t0 = time.perf_counter()
@@ -623,9 +632,12 @@ def _solve(
     Tv = float(getv(T))
     Uv = np.asarray(getv(U), dtype=np.float64).reshape(nz, N)
     peaks: list[float] = []
-    if eta_max is not None:
-        e2v = np.asarray(getv(e2), dtype=np.float64).reshape(pb.nc, -1)
-        peaks = [float(x) for x in np.sqrt(np.maximum(e2v.max(axis=1), 0.0)) * 1e3]
+    if eta_max is not None and math.isfinite(Tv) and np.isfinite(Uv).all():
+        # the problem's liquid for the returned controls, integrated from rest (not
+        # IPOPT's state iterates, which meet the shooting defects only to its
+        # tolerance)
+        eta = _rollout(pb, Tv, Uv, Nt)["eta"]
+        peaks = [float(x) for x in eta.max(axis=1) * 1e3]
     return _Solution(
         Tv,
         Uv,
@@ -640,10 +652,10 @@ def _law(sol: _Solution) -> ShootingLaw:
     return ShootingLaw(sol.T, tuple(tuple(float(v) for v in col) for col in sol.U.T))
 
 
-def _excess(ev: Evaluation, eta_max: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Per container: how far the worst model and liquid variant is above ``eta_max`` [m]."""
+def _worst_peaks(ev: Evaluation) -> NDArray[np.float64]:
+    """Per container: the worst peak over the checked models and liquid variants [m]."""
     worst = np.max([np.nanmax(pk, axis=0) for pk in ev.peaks.values()], axis=0)
-    return np.asarray(worst - eta_max, dtype=np.float64)
+    return np.asarray(worst, dtype=np.float64)
 
 
 def shooting_optimize(
@@ -697,7 +709,10 @@ def shooting_optimize(
     tab = _tables(path, opts, pivot)
     pb = _problem(tab, tray, np.zeros(3) if pivot is None else pivot, opts.ocp_substeps)
     report = SolverReport(table_fit_error_rad=tab.fit_error)
-    eta_max = np.asarray(eta_lim, dtype=np.float64) - opts.margin if sloshing else None
+    check_lim = (
+        np.asarray(eta_lim, dtype=np.float64) - opts.margin if sloshing else None
+    )
+    eta_max = None if check_lim is None else check_lim - FIRST_ALLOWANCE
     limit_use = opts.ocp_limit_use
     start = (
         (float(warm), _smoothstep_controls(opts.ocp_intervals, float(warm), pb.nz))
@@ -769,9 +784,14 @@ def shooting_optimize(
         kin = max(ev.speed_ratio, ev.accel_ratio)
         if kin > 1.0 or not ev.position_ok:
             limit_use *= 0.995 / max(kin, 1.0)
-        if eta_max is not None and ev.peaks:
-            over = _excess(ev, eta_max)
-            eta_max = eta_max - np.maximum(over, 0.0) - 1e-4 * (over > 0)
+        if eta_max is not None and check_lim is not None and ev.peaks:
+            # per container over the check's limit: the next internal limit is the
+            # check's limit less the check's excess over the problem's own liquid for
+            # the same controls (a model bias, not IPOPT's convergence)
+            worst = _worst_peaks(ev)
+            bias = worst - np.asarray(sol.internal_peak_mm, dtype=np.float64) * 1e-3
+            target = check_lim - np.maximum(bias, 0.0) - BIAS_ALLOWANCE
+            eta_max = np.where(worst > check_lim, np.minimum(eta_max, target), eta_max)
             if (eta_max <= 0).any():
                 break
         start = (sol.T, sol.U)
